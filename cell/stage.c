@@ -187,22 +187,27 @@ static void start_arc(cell_model *md, int p, int *arc, double *dl, double *dl_mi
   *arc = 1;
 }
 
-/* A crack jump at fixed planes (see the caller): relaxation increments with the layer's
- * damage made viscous (time mu = 1, pseudo-time steps from mu/8 doubling), committed and
- * recorded, until an increment with dt >= 64 mu changes no damage by more than 1e-6.
- * Returns 0 when the crack arrested, 1 when the relaxation failed (the state is the last
- * committed one), negative on error. */
-static int relax_jump(drv *s, cell_stage_record *r, int *inc, double t_run0, double *row,
-                      double *work, const cell_newton_opts *no, cell_progress_fn progress,
-                      void *pctx, int *total_iters)
+/* A crack jump (see the caller): the planes move to W_jump with the layer's damage made
+ * viscous (time mu = 1, first pseudo-time step mu/8: the damage lags, the softening that
+ * stalled the rate-independent step is eight times gentler), then relaxation
+ * increments at these fixed planes, pseudo-time steps doubling, each committed and
+ * recorded, until the damage lags its rate-independent value D by at most 1e-6 at every
+ * point: the equilibrium of the rate-independent problem with the crack arrested.  Returns 0 when the crack arrested, 1 when the
+ * relaxation failed (the state is the last committed one), negative on error. */
+static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jump[2],
+                      double t_run0, double *row, double *work, const cell_newton_opts *no,
+                      cell_progress_fn progress, void *pctx, int *total_iters)
 {
   cell_model *md = s->md;
+  const int p = s->def->driven;
   const double mu0 = md->mat_layer.viscosity, mu = 1;
   md->mat_layer.viscosity = mu;
   double dt = mu / 8;
-  int rc = 1;
+  int rc = 1, moved = 0;
   for (int k = 0; k < 60; k++) {
     double Wt[2] = {md->W_c[0], md->W_c[1]};
+    if (!moved) Wt[p] = W_jump[p];
+    const double W0 = md->W_c[p];
     int it = 0;
     cell_inc_status st;
     int e = cell_model_solve(md, Wt, dt, 0, no, &it, &st);
@@ -219,17 +224,16 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, double t_run0, dou
     }
     double dD = 0;
     for (int g = 0; g < md->ngp; g++) dD = fmax(dD, md->gpt[g].Dv - md->gp[g].Dv);
-    if (k == 0 && dD <= 1e-6) {
-      /* nothing to relax here: the stall is not a crack jump */
-      cell_model_revert(md);
-      break;
-    }
     cell_model_commit(md, 0);
+    s->travel += s->def->dir * (md->W_c[p] - W0);
+    moved = 1;
     (*inc)++;
     r->increments++;
     CW_CALL(record_state(s, r, *inc, it, 0, t_run0, row, work));
     if (progress) progress(pctx, r, row);
-    if (dD <= 1e-6 && dt >= 64 * mu) {
+    /* backward Euler: D - Dv = (mu / dt) (Dv - Dv_old) at the new state, the lag that
+     * remains */
+    if (mu / dt * dD <= 1e-6) {
       rc = 0;
       break;
     }
@@ -382,7 +386,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
                                          r->rows[(size_t)(r->nrow - 2) * CELL_H_NCOL + fcol]
                                    : 0;
       rc = cell_model_solve_arclength(md, p, dl, def->dir, 0, &no, &iters, &st);
-      if (rc < 0) return rc;
+        if (rc < 0) return rc;
       inc_iters += iters;
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
@@ -528,7 +532,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
        * again with the smaller step */
       have_hi = 0;
       if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && md->damage_on &&
-          h < h0 / 8 && jumps < 20) {
+          h < h0 / 8 && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
          * displacement control stalls.  The jump is resolved at that position by a
@@ -536,10 +540,35 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
          * with a viscosity, growing until the damage no longer changes -- the new
          * equilibrium of the rate-independent problem with the crack arrested. */
         jumps++;
-        int rr = relax_jump(&s, r, &inc, t_run0, row, work, &no, progress, pctx, &total_iters);
+        double Wj[2] = {md->W_c[0], md->W_c[1]};
+        Wj[p] = Wc + def->dir * h;
+        int rr = relax_jump(&s, r, &inc, Wj, t_run0, row, work, &no, progress, pctx, &total_iters);
         if (rr < 0) return rr;
         if (rr == 0) {
-          h = h0; /* on from the arrested state */
+          /* on from the arrested state; no aiming across the jump */
+          h = h0;
+          phi_prev = phi_c = stage_quantity(&s);
+          dW_prev = dW_last = 0;
+          if (def->end == CELL_END_PROBE) {
+            double T = -row[p == BC_TOP ? CELL_H_FY : CELL_H_FX];
+            if (T > peak) peak = T;
+            if (peak > 0 && T < sc->probe_drop * peak) {
+              snprintf(reason, sizeof reason, "force dropped below %g of the peak (in a crack jump)",
+                       sc->probe_drop);
+              break;
+            }
+            Tprev = T;
+          } else if (phi_c > def->targets[target] + landing_tol(&s)) {
+            /* the jump carried the stage past its target: met there, not to tolerance */
+            jumped = phi_c - def->targets[target];
+            while (target < def->n_targets && phi_c > def->targets[target] + landing_tol(&s)) target++;
+            if (target >= def->n_targets) {
+              snprintf(reason, sizeof reason,
+                       "reaction of the driven plane reached zero in a crack jump (passed by %.3g)",
+                       jumped);
+              break;
+            }
+          }
           continue;
         }
       }
