@@ -450,6 +450,65 @@ static double merit_norm(cell_model *md, double fscale)
   return sqrt(r) / fscale;
 }
 
+/* The tangent predictor of a displacement-controlled increment without a last increment
+ * to extrapolate (a stage's first, one after a relaxation): the prescribed motion of the
+ * tied nodes is spread into the body by the tangent of the committed state,
+ *   K dz = -(r_c + dr/dW . dW),
+ * dr/dW . dW by a one-sided difference of the residual and K the tangent at its far
+ * point: both on the branch the motion takes (elastic unloading of a plastic point,
+ * say).  Without it the first iterate puts the whole plane travel into the layer
+ * elements under the contact (one element, R/30, thick): strains of a percent, plastic
+ * flow and damage that exist only in that iterate, and a softening tangent that sends
+ * Newton far away (unloading at RD 0.979, N = 1080: 25 iterations and cuts per
+ * increment without it, 4 with it).  ut and the live plane positions
+ * receive the prediction; a singular or failed solve leaves the plain predictor. */
+static int tangent_predictor(cell_model *md, const double W_target[2], const cell_newton_opts *o)
+{
+  const double R = md->sc->radius;
+  double dWmax = 0;
+  for (int p = 0; p < 2; p++)
+    if (md->pl[p].control == BC_POSITION) dWmax = fmax(dWmax, fabs(W_target[p] - md->W_c[p]));
+  if (!(dWmax > 0)) return 0;
+  const double delta = fmin(1, 1e-7 * R / dWmax);
+  double *rc = md->work_a, *b = md->work_b;
+  memcpy(md->ut, md->u, md->ndof * sizeof(double));
+  for (int p = 0; p < 2; p++) md->pl[p].W = md->W_c[p];
+  cell_model_impose(md);
+  int e = cell_model_assemble(md, 0);
+  if (e < 0) return e;
+  int ok = e != CELL_INC_CUT;
+  memcpy(rc, md->rhs, md->neq * sizeof(double));
+  if (ok) {
+    /* the tangent a little way along the motion: the branch each point takes (the
+     * committed state's own tangent is the plastic one at every point on the yield
+     * surface, also where the motion unloads it) */
+    for (int p = 0; p < 2; p++)
+      if (md->pl[p].control == BC_POSITION) md->pl[p].W = md->W_c[p] + delta * (W_target[p] - md->W_c[p]);
+    cell_model_impose(md);
+    e = cell_model_assemble(md, 1);
+    if (e < 0) return e;
+    ok = e != CELL_INC_CUT;
+  }
+  if (ok) {
+    for (int k = 0; k < md->neq; k++) b[k] = -(rc[k] + (md->rhs[k] - rc[k]) / delta);
+    e = cell_linsolve_system(md->ls, md->Ax, b, md->dz, o->krylov_rtol, o->krylov_maxit);
+    if (e < 0) return e;
+    ok = e == CELL_LS_OK;
+  }
+  for (int p = 0; p < 2; p++) {
+    md->pl[p].W = md->W_c[p];
+    if (md->pl[p].control == BC_POSITION) md->pl[p].W = W_target[p];
+  }
+  if (ok) {
+    for (int d = 0; d < md->ndof; d++)
+      if (md->route[d] == d) md->ut[d] += md->dz[d];
+    for (int p = 0; p < 2; p++)
+      if (plane_live(md, p)) md->pl[p].W += md->dz[md->ndof + p];
+  }
+  cell_model_impose(md);
+  return 0;
+}
+
 int cell_model_solve(cell_model *md, const double W_target[2], double dt, double extrap,
                      const cell_newton_opts *o, int *iters, cell_inc_status *status)
 {
@@ -473,6 +532,10 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
   double r0 = -1;
   int plane_live_prev[2] = {0, 0};
 
+  if (extrap == 0) {
+    int rc = tangent_predictor(md, W_target, o);
+    if (rc < 0) return rc;
+  }
   /* Nodes pushed through a plane by the prescribed motion are tied before the first
    * assembly, on the predictor's positions. */
   cell_model_impose(md);
