@@ -703,10 +703,32 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
   memset(eF, 0, neq * sizeof(double));
   eF[kp] = -1;
   int first = 1;
+  /* the last update, for backtracking: an update that inverts an element (a nearly
+   * failed element near the crack tip, pulled far by the linearization) is halved up to
+   * four times before the increment is given up */
+  double s_bt = 1, dmu_last = 0, lam_prev = 0, W_prev[2] = {0, 0};
+  int have_upd = 0, tries = 0, live_prev[2] = {0, 0};
   for (;;) {
     int rc = cell_model_assemble(md, 1);
     if (rc < 0) return rc;
+    if (rc == CELL_INC_CUT && have_upd && tries < 4) {
+      s_bt *= 0.5;
+      tries++;
+      for (int d = 0; d < md->ndof; d++)
+        if (md->route_prev[d] == d) md->ut[d] = md->u_prev[d] + s_bt * md->dz[d];
+      for (int p = 0; p < 2; p++) {
+        md->pl[p].W = W_prev[p] + (live_prev[p] ? s_bt * md->dz[md->ndof + p] : 0);
+        memcpy(md->ct->tied[p], md->tied_prev[p], m->n_arc);
+      }
+      dlam = lam_prev - lambda_n + s_bt * dmu_last;
+      md->pl[pd].force = lambda_n + dlam;
+      cell_model_impose(md);
+      continue;
+    }
     if (rc == CELL_INC_CUT) return *status = CELL_INC_CUT, 0;
+    have_upd = 0;
+    tries = 0;
+    s_bt = 1;
     double fs = force_scale(md);
     double rn = residual_norm(md, fs);
     if (!isfinite(rn)) return *status = CELL_INC_DIVERGED, 0;
@@ -798,12 +820,23 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     }
     (*iters)++;
     md->n_iterations++;
+    memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
+    memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
+    for (int p = 0; p < 2; p++) {
+      W_prev[p] = md->pl[p].W;
+      live_prev[p] = plane_live(md, p);
+      memcpy(md->tied_prev[p], md->ct->tied[p], m->n_arc);
+    }
+    lam_prev = md->pl[pd].force;
+    dmu_last = dmu;
+    for (int k = 0; k < neq; k++) md->dz[k] = zr[k] + dmu * zF[k];
+    have_upd = 1;
     dlam += dmu;
     md->pl[pd].force = lambda_n + dlam;
     for (int d = 0; d < md->ndof; d++)
-      if (md->route[d] == d) md->ut[d] += zr[d] + dmu * zF[d];
+      if (md->route[d] == d) md->ut[d] += md->dz[d];
     for (int p = 0; p < 2; p++)
-      if (plane_live(md, p)) md->pl[p].W += zr[md->ndof + p] + dmu * zF[md->ndof + p];
+      if (live_prev[p]) md->pl[p].W += md->dz[md->ndof + p];
     cell_model_impose(md);
     for (int p = 0; p < 2; p++)
       bc_activate(md->ct, p, &md->pl[p], md->x, gap_tol, o->max_toggles, &cycled);

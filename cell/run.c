@@ -304,7 +304,9 @@ int cell_run(const cell_run_opts *o)
     r->nframe = 0;
     if (r->status) {
       exit_status = strstr(r->reason, "interrupted") ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
-      break;
+      /* a probe that stops leaves the other one its own start (the same ejected state):
+       * it still runs; any other stage that stops ends the run */
+      if (exit_status == CELL_EXIT_SIGNAL || !is_probe(d->id)) break;
     }
   }
   cell_results res;
