@@ -509,10 +509,34 @@ static int tangent_predictor(cell_model *md, const double W_target[2], const cel
   return 0;
 }
 
+/* The iterate an update starts from, for step_back. */
+static void remember_point(cell_model *md, double W_prev[2], int live_prev[2])
+{
+  memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
+  memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
+  for (int p = 0; p < 2; p++) {
+    W_prev[p] = md->pl[p].W;
+    live_prev[p] = plane_live(md, p);
+    memcpy(md->tied_prev[p], md->ct->tied[p], md->m->n_arc);
+  }
+}
+
+/* Backtracking: the iterate the last update started from (u_prev, its routing, W_prev,
+ * tied_prev) plus s times that update (dz), its contact set restored. */
+static void step_back(cell_model *md, double s, const double W_prev[2], const int live_prev[2])
+{
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route_prev[d] == d) md->ut[d] = md->u_prev[d] + s * md->dz[d];
+  for (int p = 0; p < 2; p++) {
+    md->pl[p].W = W_prev[p] + (live_prev[p] ? s * md->dz[md->ndof + p] : 0);
+    memcpy(md->ct->tied[p], md->tied_prev[p], md->m->n_arc);
+  }
+  cell_model_impose(md);
+}
+
 int cell_model_solve(cell_model *md, const double W_target[2], double dt, double extrap,
                      const cell_newton_opts *o, int *iters, cell_inc_status *status)
 {
-  const cell_mesh *m = md->m;
   const double R = md->sc->radius;
   /* a penetration below the displacement tolerance is not acted on (SPEC: |gap| <= 1e-10 R) */
   const double gap_tol = o->tol_disp * R;
@@ -570,13 +594,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
         (rc == CELL_INC_CUT || !isfinite(merit) || merit > (1 - 1e-4 * s) * merit_prev)) {
       s *= 0.5;
       tries++;
-      for (int d = 0; d < md->ndof; d++)
-        if (md->route_prev[d] == d) md->ut[d] = md->u_prev[d] + s * md->dz[d];
-      for (int p = 0; p < 2; p++) {
-        md->pl[p].W = W_prev[p] + (plane_live_prev[p] ? s * md->dz[md->ndof + p] : 0);
-        memcpy(md->ct->tied[p], md->tied_prev[p], m->n_arc);
-      }
-      cell_model_impose(md);
+      step_back(md, s, W_prev, plane_live_prev);
       continue;
     }
     if (rc == CELL_INC_CUT) {
@@ -619,13 +637,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
     (*iters)++;
     md->n_iterations++;
     /* remember the point, the routing and the contact set the direction starts from */
-    memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
-    memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
-    for (int p = 0; p < 2; p++) {
-      W_prev[p] = md->pl[p].W;
-      plane_live_prev[p] = plane_live(md, p);
-      memcpy(md->tied_prev[p], md->ct->tied[p], m->n_arc);
-    }
+    remember_point(md, W_prev, plane_live_prev);
     merit_prev = merit;
     /* a Newton step that moves a node by more than half an element (a node held by
      * nearly failed elements, a contact front) is shortened to that: the tangent says
@@ -714,15 +726,9 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     if (rc == CELL_INC_CUT && have_upd && tries < 4) {
       s_bt *= 0.5;
       tries++;
-      for (int d = 0; d < md->ndof; d++)
-        if (md->route_prev[d] == d) md->ut[d] = md->u_prev[d] + s_bt * md->dz[d];
-      for (int p = 0; p < 2; p++) {
-        md->pl[p].W = W_prev[p] + (live_prev[p] ? s_bt * md->dz[md->ndof + p] : 0);
-        memcpy(md->ct->tied[p], md->tied_prev[p], m->n_arc);
-      }
       dlam = lam_prev - lambda_n + s_bt * dmu_last;
       md->pl[pd].force = lambda_n + dlam;
-      cell_model_impose(md);
+      step_back(md, s_bt, W_prev, live_prev);
       continue;
     }
     if (rc == CELL_INC_CUT) return *status = CELL_INC_CUT, 0;
@@ -820,13 +826,7 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     }
     (*iters)++;
     md->n_iterations++;
-    memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
-    memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
-    for (int p = 0; p < 2; p++) {
-      W_prev[p] = md->pl[p].W;
-      live_prev[p] = plane_live(md, p);
-      memcpy(md->tied_prev[p], md->ct->tied[p], m->n_arc);
-    }
+    remember_point(md, W_prev, live_prev);
     lam_prev = md->pl[pd].force;
     dmu_last = dmu;
     for (int k = 0; k < neq; k++) md->dz[k] = zr[k] + dmu * zF[k];
@@ -868,6 +868,38 @@ static int update_holds(cell_model *md)
   }
   free(live);
   return 0;
+}
+
+int cell_model_fail_crack_tip(cell_model *md, double *D_failed)
+{
+  const cell_mesh *m = md->m;
+  /* committed damage of each live element (layer elements only; -1 otherwise) */
+  int best = -1;
+  double Dbest = 0;
+  for (int k = 0; k < m->n_arc; k++) {
+    const int n = m->arc[k];
+    int nlive = 0, soft = 1, emax = -1;
+    double dmx = 0;
+    for (int e = 0; e < m->nelem && soft; e++) {
+      if (md->efailed[e]) continue;
+      for (int I = 0; I < 4; I++) {
+        if (m->conn[4 * e + I] != n) continue;
+        double De = 0;
+        for (int g = 0; g < 4; g++) De = fmax(De, md->gp[4 * e + g].Dv);
+        nlive++;
+        if (m->eset[e] != CELL_SET_LAYER || De < 0.5) soft = 0;
+        if (De > dmx) dmx = De, emax = e;
+      }
+    }
+    if (nlive > 0 && soft && dmx > Dbest) Dbest = dmx, best = emax;
+  }
+  if (best < 0) return 0;
+  md->efailed[best] = 1;
+  for (int g = 0; g < 4; g++) md->gp[4 * best + g].failed = 1;
+  *D_failed = Dbest;
+  CW_CALL(update_holds(md));
+  cell_model_revert(md);
+  return 1;
 }
 
 int cell_model_commit(cell_model *md, double dt)
