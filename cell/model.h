@@ -137,6 +137,15 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
  * returns the number of elements that failed in this increment. */
 int cell_model_commit(cell_model *md, double dt);
 
+/* A stall at a crack tip (see cell_stage_run): an arc node whose live elements are all
+ * damaged layer elements (D >= 0.5) is held by nothing but softening, perfectly plastic
+ * elements -- a mechanism along the plane, where the linearization moves the node by a
+ * good part of R and no step converges, not even a relaxation with the damage frozen.
+ * The most damaged of those elements fails now, in the committed state: the crack
+ * advances by one element, leaving 1 - D of that element's share of G undissipated
+ * (*D_failed receives its D).  Returns 1, or 0 when there is no such element. */
+int cell_model_fail_crack_tip(cell_model *md, double *D_failed);
+
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);
 

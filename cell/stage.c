@@ -328,6 +328,8 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
   int inc = 0, target = 0, total_cuts = 0, total_iters = 0;
   int status = 0;
   char reason[256] = "";
+  int tips = 0;         /* crack-tip elements failed at stalls ... */
+  double tips_lost = 0; /* ... and the sum of their 1 - D */
   double phi_c = stage_quantity(&s);
   if (def->end == CELL_END_ZERO_FORCE && !(fabs(s.F_start) > 0)) {
     status = 0;
@@ -391,6 +393,15 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
+          double Df = 0;
+          if (arc_fallbacks >= 3 && md->damage_on && tips < 100 &&
+              cell_model_fail_crack_tip(md, &Df)) {
+            /* the arc and displacement control both stall: a crack-tip node held only
+             * by softening elements (see cell_model_fail_crack_tip) */
+            tips++;
+            tips_lost += 1 - Df;
+            arc_fallbacks = 0;
+          }
           if (arc_fallbacks < 3) {
             /* the arc cannot go on from here (an element near inversion, a plateau):
              * back to displacement control, which may pass where the arc cannot; it
@@ -571,6 +582,17 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           }
           continue;
         }
+        /* the relaxation fails too, even with the damage frozen: a crack-tip node held
+         * only by softening elements; the crack advances by one element */
+        double Df = 0;
+        if (tips < 100 && cell_model_fail_crack_tip(md, &Df)) {
+          tips++;
+          tips_lost += 1 - Df;
+          h = h0;
+          phi_prev = phi_c = stage_quantity(&s);
+          dW_prev = dW_last = 0;
+          continue;
+        }
       }
       if (((def->end == CELL_END_PROBE && peak > 0) ||
            (def->end == CELL_END_ZERO_FORCE && md->damage_on)) && h < h0 / 8) {
@@ -683,6 +705,10 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
 
 done:
   r->status = status;
+  if (tips > 0)
+    snprintf(reason + strlen(reason), sizeof reason - strlen(reason),
+             "; %d crack-tip element%s failed at stalls (sum of 1 - D: %.3g)", tips,
+             tips > 1 ? "s" : "", tips_lost);
   snprintf(r->reason, sizeof r->reason, "%s", reason);
   r->iterations = total_iters;
   r->cuts = total_cuts;
