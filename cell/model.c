@@ -483,7 +483,8 @@ static int tangent_predictor(cell_model *md, const double W_target[2], const cel
      * committed state's own tangent is the plastic one at every point on the yield
      * surface, also where the motion unloads it) */
     for (int p = 0; p < 2; p++)
-      if (md->pl[p].control == BC_POSITION) md->pl[p].W = md->W_c[p] + delta * (W_target[p] - md->W_c[p]);
+      if (md->pl[p].control == BC_POSITION)
+        md->pl[p].W = md->W_c[p] + delta * (W_target[p] - md->W_c[p]);
     cell_model_impose(md);
     e = cell_model_assemble(md, 1);
     if (e < 0) return e;

@@ -189,11 +189,12 @@ static void start_arc(cell_model *md, int p, int *arc, double *dl, double *dl_mi
 
 /* A crack jump (see the caller): the planes move to W_jump with the layer's damage made
  * viscous (time mu = 1, first pseudo-time step mu/8: the damage lags, the softening that
- * stalled the rate-independent step is eight times gentler), then relaxation
- * increments at these fixed planes, pseudo-time steps doubling, each committed and
- * recorded, until the damage lags its rate-independent value D by at most 1e-6 at every
- * point: the equilibrium of the rate-independent problem with the crack arrested.  Returns 0 when the crack arrested, 1 when the
- * relaxation failed (the state is the last committed one), negative on error. */
+ * stalled the rate-independent step is eight times gentler), then relaxation increments
+ * at these fixed planes, pseudo-time steps doubling, each committed and recorded, until
+ * the damage lags its rate-independent value D by at most 1e-6 at every point: the
+ * equilibrium of the rate-independent problem with the crack arrested.  Returns 0 when
+ * the crack arrested, 1 when the relaxation failed (the state is the last committed
+ * one), negative on error. */
 static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jump[2],
                       double t_run0, double *row, double *work, const cell_newton_opts *no,
                       cell_progress_fn progress, void *pctx, int *total_iters)
@@ -388,7 +389,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
                                          r->rows[(size_t)(r->nrow - 2) * CELL_H_NCOL + fcol]
                                    : 0;
       rc = cell_model_solve_arclength(md, p, dl, def->dir, 0, &no, &iters, &st);
-        if (rc < 0) return rc;
+      if (rc < 0) return rc;
       inc_iters += iters;
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
@@ -546,10 +547,10 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           h < h0 / 8 && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
-         * displacement control stalls.  The jump is resolved at that position by a
-         * viscous relaxation of the damage: increments of pseudo-time at fixed planes
-         * with a viscosity, growing until the damage no longer changes -- the new
-         * equilibrium of the rate-independent problem with the crack arrested. */
+         * displacement control stalls.  The jump is resolved there (relax_jump): the
+         * stalled move taken with viscous damage, then relaxed at the fixed planes until
+         * the damage catches up -- the new equilibrium of the rate-independent problem
+         * with the crack arrested. */
         jumps++;
         double Wj[2] = {md->W_c[0], md->W_c[1]};
         Wj[p] = Wc + def->dir * h;
