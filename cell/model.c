@@ -452,7 +452,7 @@ static double merit_norm(cell_model *md, double fscale)
 
 /* The tangent predictor of a displacement-controlled increment without a last increment
  * to extrapolate (a stage's first, one after a relaxation): the prescribed motion of the
- * tied nodes is spread into the body by the tangent of the committed state,
+ * tied nodes is spread into the body by a tangent solve,
  *   K dz = -(r_c + dr/dW . dW),
  * dr/dW . dW by a one-sided difference of the residual and K the tangent at its far
  * point: both on the branch the motion takes (elastic unloading of a plastic point,
@@ -874,26 +874,32 @@ static int update_holds(cell_model *md)
 int cell_model_fail_crack_tip(cell_model *md, double *D_failed)
 {
   const cell_mesh *m = md->m;
-  /* committed damage of each live element (layer elements only; -1 otherwise) */
+  /* per node: held by firm elements (not layer, or D < 0.5)?  its most damaged element */
+  unsigned char *firm = calloc(m->nnode, 1);
+  int *worst = malloc(m->nnode * sizeof(int));
+  double *Dworst = calloc(m->nnode, sizeof(double));
+  if (!firm || !worst || !Dworst) {
+    free(firm), free(worst), free(Dworst);
+    return CW_ERROR(CW_ERR_MEM, "out of memory");
+  }
+  for (int n = 0; n < m->nnode; n++) worst[n] = -1;
+  for (int e = 0; e < m->nelem; e++) {
+    if (md->efailed[e]) continue;
+    double De = 0;
+    for (int g = 0; g < 4; g++) De = fmax(De, md->gp[4 * e + g].Dv);
+    for (int I = 0; I < 4; I++) {
+      const int n = m->conn[4 * e + I];
+      if (m->eset[e] != CELL_SET_LAYER || De < 0.5) firm[n] = 1;
+      if (worst[n] < 0 || De > Dworst[n]) worst[n] = e, Dworst[n] = De;
+    }
+  }
   int best = -1;
   double Dbest = 0;
   for (int k = 0; k < m->n_arc; k++) {
     const int n = m->arc[k];
-    int nlive = 0, soft = 1, emax = -1;
-    double dmx = 0;
-    for (int e = 0; e < m->nelem && soft; e++) {
-      if (md->efailed[e]) continue;
-      for (int I = 0; I < 4; I++) {
-        if (m->conn[4 * e + I] != n) continue;
-        double De = 0;
-        for (int g = 0; g < 4; g++) De = fmax(De, md->gp[4 * e + g].Dv);
-        nlive++;
-        if (m->eset[e] != CELL_SET_LAYER || De < 0.5) soft = 0;
-        if (De > dmx) dmx = De, emax = e;
-      }
-    }
-    if (nlive > 0 && soft && dmx > Dbest) Dbest = dmx, best = emax;
+    if (worst[n] >= 0 && !firm[n] && Dworst[n] > Dbest) Dbest = Dworst[n], best = worst[n];
   }
+  free(firm), free(worst), free(Dworst);
   if (best < 0) return 0;
   md->efailed[best] = 1;
   for (int g = 0; g < 4; g++) md->gp[4 * best + g].failed = 1;

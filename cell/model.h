@@ -143,7 +143,8 @@ int cell_model_commit(cell_model *md, double dt);
  * good part of R and no step converges, not even a relaxation with the damage frozen.
  * The most damaged of those elements fails now, in the committed state: the crack
  * advances by one element, leaving 1 - D of that element's share of G undissipated
- * (*D_failed receives its D).  Returns 1, or 0 when there is no such element. */
+ * (*D_failed receives its D).  Returns 1, 0 when there is no such element, negative on
+ * error. */
 int cell_model_fail_crack_tip(cell_model *md, double *D_failed);
 
 /* Throw the trial away: contact flags and planes back to the committed state. */

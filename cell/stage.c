@@ -247,6 +247,20 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
   return rc;
 }
 
+/* A stall at a crack tip: at most 100 per stage, each failing one element (see
+ * cell_model_fail_crack_tip); counts them and sums their 1 - D.  Returns 1 when an element
+ * failed, 0 when none could, negative on error. */
+static int crack_tip(cell_model *md, int *tips, double *lost)
+{
+  double Df = 0;
+  if (*tips >= 100) return 0;
+  int rc = cell_model_fail_crack_tip(md, &Df);
+  if (rc <= 0) return rc;
+  (*tips)++;
+  *lost += 1 - Df;
+  return 1;
+}
+
 /* A failed arc-length increment: back to the committed state and its force, a shorter
  * arc.  Returns 1 when the arc has become shorter than its minimum. */
 static int arc_cut(cell_model *md, int p, double lam_n, double cut, double *dl, double dl_min,
@@ -394,14 +408,12 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
-          double Df = 0;
-          if (arc_fallbacks >= 3 && md->damage_on && tips < 100 &&
-              cell_model_fail_crack_tip(md, &Df)) {
-            /* the arc and displacement control both stall: a crack-tip node held only
-             * by softening elements (see cell_model_fail_crack_tip) */
-            tips++;
-            tips_lost += 1 - Df;
-            arc_fallbacks = 0;
+          /* the arc and displacement control both stall: a crack-tip node held only by
+           * softening elements (see cell_model_fail_crack_tip) */
+          if (arc_fallbacks >= 3 && md->damage_on) {
+            rc = crack_tip(md, &tips, &tips_lost);
+            if (rc < 0) return rc;
+            if (rc) arc_fallbacks = 0;
           }
           if (arc_fallbacks < 3) {
             /* the arc cannot go on from here (an element near inversion, a plateau):
@@ -585,10 +597,9 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         }
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
          * only by softening elements; the crack advances by one element */
-        double Df = 0;
-        if (tips < 100 && cell_model_fail_crack_tip(md, &Df)) {
-          tips++;
-          tips_lost += 1 - Df;
+        rc = crack_tip(md, &tips, &tips_lost);
+        if (rc < 0) return rc;
+        if (rc) {
           h = h0;
           phi_prev = phi_c = stage_quantity(&s);
           dW_prev = dW_last = 0;
