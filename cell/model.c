@@ -535,6 +535,31 @@ static void step_back(cell_model *md, double s, const double W_prev[2], const in
   cell_model_impose(md);
 }
 
+/* The largest nodal component of the update dz over the free dofs; a node moved by more
+ * than dlim is counted in lim_node/lim_hits (consecutive updates moving the same node
+ * that far: the signature of a mechanism). */
+static double track_update(cell_model *md, double dlim)
+{
+  double dmax = 0;
+  int dm = -1;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d && fabs(md->dz[d]) > dmax) dmax = fabs(md->dz[d]), dm = d;
+  if (dmax > dlim) {
+    const int node = dm / 2;
+    md->lim_hits = node == md->lim_node ? md->lim_hits + 1 : 1;
+    md->lim_node = node;
+  } else {
+    md->lim_hits = 0;
+  }
+  return dmax;
+}
+
+/* Half an element's hoop width at the layer's inner edge: the update limit. */
+static double half_element(const cell_model *md)
+{
+  return 0.5 * M_PI / 2 * (md->sc->radius - md->sc->layer_thickness) / md->sc->hoop_elements;
+}
+
 int cell_model_solve(cell_model *md, const double W_target[2], double dt, double extrap,
                      const cell_newton_opts *o, int *iters, cell_inc_status *status)
 {
@@ -553,6 +578,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
     if (md->pl[p].control == BC_FORCE) md->pl[p].W = md->W_c[p] + extrap * md->dW[p];
   *iters = 0;
   *status = CELL_INC_DIVERGED;
+  md->lim_node = -1, md->lim_hits = 0;
   int cycled = 0;
   double r0 = -1;
   int plane_live_prev[2] = {0, 0};
@@ -643,10 +669,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
     /* a Newton step that moves a node by more than half an element (a node held by
      * nearly failed elements, a contact front) is shortened to that: the tangent says
      * nothing reliable that far away */
-    double dmax = 0;
-    for (int d = 0; d < md->ndof; d++)
-      if (md->route[d] == d) dmax = fmax(dmax, fabs(md->dz[d]));
-    const double dlim = 0.5 * M_PI / 2 * (R - md->sc->layer_thickness) / md->sc->hoop_elements;
+    const double dlim = half_element(md), dmax = track_update(md, dlim);
     s = dmax > dlim ? dlim / dmax : 1;
     have_dir = 1;
     for (int d = 0; d < md->ndof; d++)
@@ -706,6 +729,7 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
   memcpy(md->ut, md->u, md->ndof * sizeof(double));
   *iters = 0;
   *status = CELL_INC_DIVERGED;
+  md->lim_node = -1, md->lim_hits = 0;
   int cycled = 0;
   const double lambda_n = md->pl[pd].force;
   double dlam = 0;
@@ -831,6 +855,7 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     lam_prev = md->pl[pd].force;
     dmu_last = dmu;
     for (int k = 0; k < neq; k++) md->dz[k] = zr[k] + dmu * zF[k];
+    track_update(md, half_element(md));
     have_upd = 1;
     dlam += dmu;
     md->pl[pd].force = lambda_n + dlam;
@@ -871,7 +896,7 @@ static int update_holds(cell_model *md)
   return 0;
 }
 
-int cell_model_fail_crack_tip(cell_model *md, double *D_failed)
+int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed)
 {
   const cell_mesh *m = md->m;
   /* per node: held by firm elements (not layer, or D < 0.5)?  its most damaged element */
@@ -897,6 +922,7 @@ int cell_model_fail_crack_tip(cell_model *md, double *D_failed)
   double Dbest = 0;
   for (int k = 0; k < m->n_arc; k++) {
     const int n = m->arc[k];
+    if (node >= 0 && n != node) continue;
     if (worst[n] >= 0 && !firm[n] && Dworst[n] > Dbest) Dbest = Dworst[n], best = worst[n];
   }
   free(firm), free(worst), free(Dworst);

@@ -94,6 +94,9 @@ typedef struct cell_model {
   double upl_last;          /* upl_sum of the last committed increment */
   double dlam_last;         /* change of the driven plane's force in the last increment
                                (set by the stage driver: the arc-length predictor) */
+  int lim_node, lim_hits;   /* the node the Newton updates of the last increment moved
+                               farthest, beyond half an element, and in how many
+                               consecutive updates (cell_model_fail_crack_tip) */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
   int *diag;                /* [neq] position of each diagonal entry */
   cell_linsolve *ls;
@@ -143,9 +146,10 @@ int cell_model_commit(cell_model *md, double dt);
  * good part of R and no step converges, not even a relaxation with the damage frozen.
  * The most damaged of those elements fails now, in the committed state: the crack
  * advances by one element, leaving 1 - D of that element's share of G undissipated
- * (*D_failed receives its D).  Returns 1, 0 when there is no such element, negative on
- * error. */
-int cell_model_fail_crack_tip(cell_model *md, double *D_failed);
+ * (*D_failed receives its D).  node >= 0 restricts the choice to that node (the one the
+ * stalled updates kept moving, lim_node).  Returns 1, 0 when there is no such element,
+ * negative on error. */
+int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed);
 
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);

@@ -248,13 +248,18 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
 }
 
 /* A stall at a crack tip: at most 100 per stage, each failing one element (see
- * cell_model_fail_crack_tip); counts them and sums their 1 - D.  Returns 1 when an element
- * failed, 0 when none could, negative on error. */
-static int crack_tip(cell_model *md, int *tips, double *lost)
+ * cell_model_fail_crack_tip; at node, or anywhere on the arc for node < 0); counts them
+ * and sums their 1 - D.  Returns 1 when an element failed, 0 when none could, negative on
+ * error. */
+/* consecutive Newton updates moving the same node beyond half an element that mark a
+ * mechanism at that node */
+#define MECHANISM_HITS 3
+
+static int crack_tip(cell_model *md, int node, int *tips, double *lost)
 {
   double Df = 0;
   if (*tips >= 100) return 0;
-  int rc = cell_model_fail_crack_tip(md, &Df);
+  int rc = cell_model_fail_crack_tip(md, node, &Df);
   if (rc <= 0) return rc;
   (*tips)++;
   *lost += 1 - Df;
@@ -407,11 +412,20 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       inc_iters += iters;
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
+        if (md->damage_on && md->lim_hits >= MECHANISM_HITS) {
+          /* the updates kept throwing one node far: a crack-tip mechanism */
+          rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
+          if (rc < 0) return rc;
+          if (rc) {
+            md->pl[p].force = lam_n;
+            continue;
+          }
+        }
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
           /* the arc and displacement control both stall: a crack-tip node held only by
            * softening elements (see cell_model_fail_crack_tip) */
           if (arc_fallbacks >= 3 && md->damage_on) {
-            rc = crack_tip(md, &tips, &tips_lost);
+            rc = crack_tip(md, -1, &tips, &tips_lost);
             if (rc < 0) return rc;
             if (rc) arc_fallbacks = 0;
           }
@@ -556,6 +570,20 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
        * again with the smaller step */
       have_hi = 0;
       if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && md->damage_on &&
+          h < h0 / 8 && md->lim_hits >= MECHANISM_HITS) {
+        /* a stall whose updates kept throwing one node far: a crack-tip node held only by
+         * softening elements (cell_model_fail_crack_tip), which no smaller step, jump or
+         * arc resolves */
+        rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
+        if (rc < 0) return rc;
+        if (rc) {
+          h = h0;
+          phi_prev = phi_c = stage_quantity(&s);
+          dW_prev = dW_last = 0;
+          continue;
+        }
+      }
+      if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && md->damage_on &&
           h < h0 / 8 && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
@@ -597,7 +625,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         }
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
          * only by softening elements; the crack advances by one element */
-        rc = crack_tip(md, &tips, &tips_lost);
+        rc = crack_tip(md, -1, &tips, &tips_lost);
         if (rc < 0) return rc;
         if (rc) {
           h = h0;

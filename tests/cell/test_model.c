@@ -1,6 +1,7 @@
 /* test_model.c -- the assembled cell: the global tangent (contact rows and the plane
  * equation included) against central differences, the contact invariants, and the
- * plane-strain flow stress of a homogeneous block between frictionless planes. */
+ * plane-strain flow stress of a homogeneous block between frictionless planes, and the
+ * choice of the crack-tip remedy. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -326,12 +327,81 @@ static void test_block_flow_stress(void **state)
   free_block(m);
 }
 
+/* Set Dv at the four points of element e. */
+static void set_damage(cell_model *md, int e, double D)
+{
+  for (int g = 0; g < 4; g++) md->gp[4 * e + g].Dv = D;
+}
+
+/* The layer elements holding arc node n: e[0..1] (an arc node has two, one at the ends
+ * of the arc).  Returns how many. */
+static int arc_elements(const cell_mesh *m, int n, int e[2])
+{
+  int c = 0;
+  for (int k = 0; k < m->nelem; k++)
+    for (int I = 0; I < 4; I++)
+      if (m->conn[4 * k + I] == n) {
+        assert_int_equal(m->eset[k], CELL_SET_LAYER);
+        assert_true(c < 2);
+        e[c++] = k;
+      }
+  return c;
+}
+
+/* The crack-tip remedy (cell_model_fail_crack_tip): it fails only elements at arc nodes
+ * held by nothing but damaged layer elements (D >= 0.5), the most damaged one, at the
+ * node asked for (or anywhere on the arc); a node left without live elements is held and
+ * its candidate blocked. */
+static void test_crack_tip_failure(void **state)
+{
+  (void)state;
+  cell_scene s;
+  small_scene(&s, CELL_PLANE_STRAIN, 1);
+  cell_mesh *m;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  cell_model *md;
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  const int ka = 3, kb = 7, na = m->arc[ka], nb = m->arc[kb];
+  int ea[2], eb[2];
+  assert_int_equal(arc_elements(m, na, ea), 2);
+  assert_int_equal(arc_elements(m, nb, eb), 2);
+  double Df = -1;
+  /* node a: one element at D = 0.8, the other at 0.4 -- still firmly held */
+  set_damage(md, ea[0], 0.8);
+  set_damage(md, ea[1], 0.4);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 0);
+  assert_int_equal(cell_model_fail_crack_tip(md, -1, &Df), 0);
+  /* now both at or above 0.5: the 0.8 one fails */
+  set_damage(md, ea[1], 0.6);
+  /* node b: both at 0.9, more damaged, but not the node asked for */
+  set_damage(md, eb[0], 0.9);
+  set_damage(md, eb[1], 0.95);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 1);
+  assert_true(Df == 0.8);
+  assert_true(md->efailed[ea[0]] && !md->efailed[ea[1]]);
+  assert_int_equal(cell_model_failed_layer(md), 1);
+  /* anywhere on the arc: the most damaged element of the unheld nodes, at node b */
+  assert_int_equal(cell_model_fail_crack_tip(md, -1, &Df), 1);
+  assert_true(Df == 0.95);
+  assert_true(md->efailed[eb[1]] && !md->efailed[eb[0]]);
+  assert_false(md->held[na]);
+  /* the last element at node a fails: the node is held, its candidate blocked */
+  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 1);
+  assert_true(Df == 0.6);
+  assert_true(md->held[na] && md->ct->blocked[ka]);
+  assert_false(md->ct->tied[0][ka] || md->ct->tied[1][ka]);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 0);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_global_tangent_fd),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
+      cmocka_unit_test(test_crack_tip_failure),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
