@@ -554,6 +554,40 @@ static double track_update(cell_model *md, double dlim)
   return dmax;
 }
 
+/* Is node n an arc node held by nothing but damaged layer elements (D >= 0.5, see
+ * cell_model_fail_crack_tip)?  Its most damaged element goes to *worst. */
+static int held_by_damage(const cell_model *md, int n, int *worst, double *Dworst)
+{
+  const cell_mesh *m = md->m;
+  *worst = -1;
+  *Dworst = 0;
+  for (int e = 0; e < m->nelem; e++) {
+    if (md->efailed[e]) continue;
+    int has = 0;
+    for (int I = 0; I < 4; I++) has |= m->conn[4 * e + I] == n;
+    if (!has) continue;
+    double De = 0;
+    for (int g = 0; g < 4; g++) De = fmax(De, md->gp[4 * e + g].Dv);
+    if (m->eset[e] != CELL_SET_LAYER || De < 0.5) return 0;
+    if (*worst < 0 || De > *Dworst) *worst = e, *Dworst = De;
+  }
+  if (*worst < 0) return 0;
+  for (int k = 0; k < m->n_arc; k++)
+    if (m->arc[k] == n) return 1;
+  return 0;
+}
+
+/* A mechanism at a crack tip: CELL_MECHANISM_HITS consecutive updates have thrown the
+ * same node beyond half an element, and that node is held only by damaged layer
+ * elements.  Newton stops there: more iterations only crawl along the mechanism. */
+static int at_mechanism(const cell_model *md)
+{
+  int e;
+  double D;
+  return md->damage_on && md->lim_hits >= CELL_MECHANISM_HITS &&
+         held_by_damage(md, md->lim_node, &e, &D);
+}
+
 /* Half an element's hoop width at the layer's inner edge: the update limit. */
 static double half_element(const cell_model *md)
 {
@@ -670,6 +704,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
      * nearly failed elements, a contact front) is shortened to that: the tangent says
      * nothing reliable that far away */
     const double dlim = half_element(md), dmax = track_update(md, dlim);
+    if (at_mechanism(md)) break;
     s = dmax > dlim ? dlim / dmax : 1;
     have_dir = 1;
     for (int d = 0; d < md->ndof; d++)
@@ -856,6 +891,7 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     dmu_last = dmu;
     for (int k = 0; k < neq; k++) md->dz[k] = zr[k] + dmu * zF[k];
     track_update(md, half_element(md));
+    if (at_mechanism(md)) break;
     have_upd = 1;
     dlam += dmu;
     md->pl[pd].force = lambda_n + dlam;

@@ -151,6 +151,11 @@ int cell_model_commit(cell_model *md, double dt);
  * negative on error. */
 int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed);
 
+/* Consecutive Newton updates that throw the same node beyond half an element and mark a
+ * mechanism there when that node is held only by damaged layer elements: the increment
+ * is given up at once (CELL_INC_DIVERGED, lim_hits >= this, lim_node the node). */
+#define CELL_MECHANISM_HITS 3
+
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);
 

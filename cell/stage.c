@@ -247,18 +247,13 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
   return rc;
 }
 
-/* A stall at a crack tip: at most 100 per stage, each failing one element (see
- * cell_model_fail_crack_tip; at node, or anywhere on the arc for node < 0); counts them
- * and sums their 1 - D.  Returns 1 when an element failed, 0 when none could, negative on
- * error. */
-/* consecutive Newton updates moving the same node beyond half an element that mark a
- * mechanism at that node */
-#define MECHANISM_HITS 3
-
+/* A stall at a crack tip, failing one element (see cell_model_fail_crack_tip; at node, or
+ * anywhere on the arc for node < 0): counts them and sums their 1 - D.  There are at most
+ * as many as layer elements.  Returns 1 when an element failed, 0 when none could,
+ * negative on error. */
 static int crack_tip(cell_model *md, int node, int *tips, double *lost)
 {
   double Df = 0;
-  if (*tips >= 100) return 0;
   int rc = cell_model_fail_crack_tip(md, node, &Df);
   if (rc <= 0) return rc;
   (*tips)++;
@@ -412,16 +407,17 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       inc_iters += iters;
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
-        if (md->damage_on && md->lim_hits >= MECHANISM_HITS) {
-          /* the updates kept throwing one node far: a crack-tip mechanism */
-          rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
-          if (rc < 0) return rc;
-          if (rc) {
-            md->pl[p].force = lam_n;
-            continue;
-          }
-        }
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
+          if (md->lim_hits >= CELL_MECHANISM_HITS) {
+            /* the shortest arc stalls on a crack-tip mechanism (as displacement control
+             * below) */
+            rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
+            if (rc < 0) return rc;
+            if (rc) {
+              dl = dl_min;
+              continue;
+            }
+          }
           /* the arc and displacement control both stall: a crack-tip node held only by
            * softening elements (see cell_model_fail_crack_tip) */
           if (arc_fallbacks >= 3 && md->damage_on) {
@@ -569,11 +565,12 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       /* a failed trial says nothing about the target: forget the bracket and approach
        * again with the smaller step */
       have_hi = 0;
-      if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && md->damage_on &&
-          h < h0 / 8 && md->lim_hits >= MECHANISM_HITS) {
-        /* a stall whose updates kept throwing one node far: a crack-tip node held only by
-         * softening elements (cell_model_fail_crack_tip), which no smaller step, jump or
-         * arc resolves */
+      if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && h < h0 / 8 &&
+          md->lim_hits >= CELL_MECHANISM_HITS) {
+        /* a stall on a mechanism at a crack-tip node held only by softening elements
+         * (cell_model_fail_crack_tip), which no smaller step, jump or arc resolves: the
+         * crack advances by one element (a smaller step, while there is one, lets the
+         * damage there grow further first) */
         rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
         if (rc < 0) return rc;
         if (rc) {
