@@ -565,23 +565,16 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       /* a failed trial says nothing about the target: forget the bracket and approach
        * again with the smaller step */
       have_hi = 0;
-      if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && h < h0 / 8 &&
-          md->lim_hits >= CELL_MECHANISM_HITS) {
+      const int stall = (def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) &&
+                        md->damage_on && h < h0 / 8;
+      int tip = 0;
+      if (stall && md->lim_hits >= CELL_MECHANISM_HITS)
         /* a stall on a mechanism at a crack-tip node held only by softening elements
          * (cell_model_fail_crack_tip), which no smaller step, jump or arc resolves: the
          * crack advances by one element (a smaller step, while there is one, lets the
          * damage there grow further first) */
-        rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
-        if (rc < 0) return rc;
-        if (rc) {
-          h = h0;
-          phi_prev = phi_c = stage_quantity(&s);
-          dW_prev = dW_last = 0;
-          continue;
-        }
-      }
-      if ((def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) && md->damage_on &&
-          h < h0 / 8 && jumps < 200) {
+        tip = crack_tip(md, md->lim_node, &tips, &tips_lost);
+      if (stall && !tip && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
          * displacement control stalls.  The jump is resolved there (relax_jump): the
@@ -622,14 +615,14 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         }
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
          * only by softening elements; the crack advances by one element */
-        rc = crack_tip(md, -1, &tips, &tips_lost);
-        if (rc < 0) return rc;
-        if (rc) {
-          h = h0;
-          phi_prev = phi_c = stage_quantity(&s);
-          dW_prev = dW_last = 0;
-          continue;
-        }
+        tip = crack_tip(md, -1, &tips, &tips_lost);
+      }
+      if (tip < 0) return tip;
+      if (tip) {
+        h = h0;
+        phi_prev = phi_c = stage_quantity(&s);
+        dW_prev = dW_last = 0;
+        continue;
       }
       if (((def->end == CELL_END_PROBE && peak > 0) ||
            (def->end == CELL_END_ZERO_FORCE && md->damage_on)) && h < h0 / 8) {
