@@ -536,15 +536,15 @@ static void step_back(cell_model *md, double s, const double W_prev[2], const in
 }
 
 /* The largest nodal component of the update dz over the free dofs; a node moved by more
- * than dlim is counted in lim_node/lim_hits (consecutive updates moving the same node
- * that far: the signature of a mechanism). */
+ * than CELL_MECHANISM_REACH times dlim is counted in lim_node/lim_hits (consecutive
+ * updates moving the same node that far: the signature of a mechanism). */
 static double track_update(cell_model *md, double dlim)
 {
   double dmax = 0;
   int dm = -1;
   for (int d = 0; d < md->ndof; d++)
     if (md->route[d] == d && fabs(md->dz[d]) > dmax) dmax = fabs(md->dz[d]), dm = d;
-  if (dmax > dlim) {
+  if (dmax > CELL_MECHANISM_REACH * dlim) {
     const int node = dm / 2;
     md->lim_hits = node == md->lim_node ? md->lim_hits + 1 : 1;
     md->lim_node = node;
@@ -578,8 +578,9 @@ static int held_by_damage(const cell_model *md, int n, int *worst, double *Dwors
 }
 
 /* A mechanism at a crack tip: CELL_MECHANISM_HITS consecutive updates have thrown the
- * same node beyond half an element, and that node is held only by damaged layer
- * elements.  Newton stops there: more iterations only crawl along the mechanism. */
+ * same node beyond CELL_MECHANISM_REACH half elements, and that node is held only by
+ * damaged layer elements.  Newton stops there: more iterations only crawl along the
+ * mechanism. */
 static int at_mechanism(const cell_model *md)
 {
   int e;

@@ -95,8 +95,8 @@ typedef struct cell_model {
   double dlam_last;         /* change of the driven plane's force in the last increment
                                (set by the stage driver: the arc-length predictor) */
   int lim_node, lim_hits;   /* the node the Newton updates of the last increment moved
-                               farthest, beyond half an element, and in how many
-                               consecutive updates (cell_model_fail_crack_tip) */
+                               farthest, beyond CELL_MECHANISM_REACH half elements, and
+                               in how many consecutive updates */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
   int *diag;                /* [neq] position of each diagonal entry */
   cell_linsolve *ls;
@@ -151,10 +151,14 @@ int cell_model_commit(cell_model *md, double dt);
  * negative on error. */
 int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed);
 
-/* Consecutive Newton updates that throw the same node beyond half an element and mark a
- * mechanism there when that node is held only by damaged layer elements: the increment
- * is given up at once (CELL_INC_DIVERGED, lim_hits >= this, lim_node the node). */
+/* Consecutive Newton updates that throw the same node beyond CELL_MECHANISM_REACH half
+ * elements mark a mechanism there when that node is held only by damaged layer elements:
+ * the increment is given up at once (CELL_INC_DIVERGED, lim_hits >= HITS, lim_node the
+ * node).  The traced mechanism throws its node by 0.1-0.6 R (hundreds of half elements
+ * at N = 1080); a reach of 1 also stopped slow but converging iterations at crack tips,
+ * and failed twice as many elements (N = 1080, RD 0.90, G = 0.0006: 203 against 113). */
 #define CELL_MECHANISM_HITS 3
+#define CELL_MECHANISM_REACH 10
 
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);
