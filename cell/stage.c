@@ -408,20 +408,14 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       total_iters += iters;
       if (st != CELL_INC_CONVERGED) {
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
-          if (md->lim_hits >= CELL_MECHANISM_HITS) {
-            /* the shortest arc stalls on a crack-tip mechanism (as displacement control
-             * below) */
-            rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
-            if (rc < 0) return rc;
-            if (rc) {
-              dl = dl_min;
-              continue;
-            }
-          }
           /* the arc and displacement control both stall: a crack-tip node held only by
-           * softening elements (see cell_model_fail_crack_tip) */
+           * softening elements (see cell_model_fail_crack_tip; the mechanism's, where
+           * Newton recognized one) */
           if (arc_fallbacks >= 3 && md->damage_on) {
-            rc = crack_tip(md, -1, &tips, &tips_lost);
+            rc = 0;
+            if (md->lim_hits >= CELL_MECHANISM_HITS)
+              rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
+            if (!rc) rc = crack_tip(md, -1, &tips, &tips_lost);
             if (rc < 0) return rc;
             if (rc) arc_fallbacks = 0;
           }
@@ -568,13 +562,14 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
       const int stall = (def->end == CELL_END_ZERO_FORCE || def->end == CELL_END_PROBE) &&
                         md->damage_on && h < h0 / 8;
       int tip = 0;
-      if (stall && md->lim_hits >= CELL_MECHANISM_HITS)
+      /* the node of a mechanism the stalled Newton recognized, if any */
+      const int mech = md->lim_hits >= CELL_MECHANISM_HITS ? md->lim_node : -1;
+      if (stall && jumps >= 200 && mech >= 0)
         /* a stall on a mechanism at a crack-tip node held only by softening elements
-         * (cell_model_fail_crack_tip), which no smaller step, jump or arc resolves: the
-         * crack advances by one element (a smaller step, while there is one, lets the
-         * damage there grow further first) */
-        tip = crack_tip(md, md->lim_node, &tips, &tips_lost);
-      if (stall && !tip && jumps < 200) {
+         * (cell_model_fail_crack_tip) once the jumps are spent: the crack advances by one
+         * element */
+        tip = crack_tip(md, mech, &tips, &tips_lost);
+      if (stall && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
          * displacement control stalls.  The jump is resolved there (relax_jump): the
@@ -614,8 +609,10 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           continue;
         }
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
-         * only by softening elements; the crack advances by one element */
-        tip = crack_tip(md, -1, &tips, &tips_lost);
+         * only by softening elements (the mechanism's, where Newton recognized one); the
+         * crack advances by one element */
+        if (mech >= 0) tip = crack_tip(md, mech, &tips, &tips_lost);
+        if (!tip) tip = crack_tip(md, -1, &tips, &tips_lost);
       }
       if (tip < 0) return tip;
       if (tip) {
