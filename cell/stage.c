@@ -261,6 +261,14 @@ static int crack_tip(cell_model *md, int node, int *tips, double *lost)
   return 1;
 }
 
+/* A stall at a crack tip where Newton may have recognized a mechanism: the element fails
+ * at that node (mech >= 0), else at any node held only by damaged elements. */
+static int crack_tip_at(cell_model *md, int mech, int *tips, double *lost)
+{
+  int rc = mech >= 0 ? crack_tip(md, mech, tips, lost) : 0;
+  return rc ? rc : crack_tip(md, -1, tips, lost);
+}
+
 /* A failed arc-length increment: back to the committed state and its force, a shorter
  * arc.  Returns 1 when the arc has become shorter than its minimum. */
 static int arc_cut(cell_model *md, int p, double lam_n, double cut, double *dl, double dl_min,
@@ -412,10 +420,8 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
            * softening elements (see cell_model_fail_crack_tip; the mechanism's, where
            * Newton recognized one) */
           if (arc_fallbacks >= 3 && md->damage_on) {
-            rc = 0;
-            if (md->lim_hits >= CELL_MECHANISM_HITS)
-              rc = crack_tip(md, md->lim_node, &tips, &tips_lost);
-            if (!rc) rc = crack_tip(md, -1, &tips, &tips_lost);
+            rc = crack_tip_at(md, md->lim_hits >= CELL_MECHANISM_HITS ? md->lim_node : -1, &tips,
+                              &tips_lost);
             if (rc < 0) return rc;
             if (rc) arc_fallbacks = 0;
           }
@@ -611,8 +617,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
          * only by softening elements (the mechanism's, where Newton recognized one); the
          * crack advances by one element */
-        if (mech >= 0) tip = crack_tip(md, mech, &tips, &tips_lost);
-        if (!tip) tip = crack_tip(md, -1, &tips, &tips_lost);
+        tip = crack_tip_at(md, mech, &tips, &tips_lost);
       }
       if (tip < 0) return tip;
       if (tip) {
