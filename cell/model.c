@@ -3,6 +3,7 @@
 #include "model.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <stdio.h>
@@ -18,6 +19,30 @@ const char *cell_inc_status_name(cell_inc_status s)
   case CELL_INC_SINGULAR: return "singular tangent";
   }
   return "?";
+}
+
+const char *cell_model_failure(const cell_model *md, cell_inc_status st)
+{
+  return st == CELL_INC_DIVERGED && md->why[0] ? md->why : cell_inc_status_name(st);
+}
+
+/* Record how Newton failed (md->why). */
+static void failed_because(cell_model *md, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static void failed_because(cell_model *md, const char *fmt, ...)
+{
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(md->why, sizeof md->why, fmt, ap);
+  va_end(ap);
+}
+
+/* The mechanism's diagnosis (at_mechanism). */
+static void failed_at_mechanism(cell_model *md)
+{
+  failed_because(md, "a crack-tip mechanism (node %d, held by damaged elements only, "
+                 "moved over %d half elements %d times in a row)",
+                 md->lim_node, CELL_MECHANISM_REACH, md->lim_hits);
 }
 
 /* ---- pattern ------------------------------------------------------------------------ */
@@ -614,6 +639,7 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
   *iters = 0;
   *status = CELL_INC_DIVERGED;
   md->lim_node = -1, md->lim_hits = 0;
+  md->why[0] = '\0';
   int cycled = 0;
   double r0 = -1;
   int plane_live_prev[2] = {0, 0};
@@ -663,7 +689,10 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
       *status = CELL_INC_CUT;
       return 0;
     }
-    if (!isfinite(rn)) return *status = CELL_INC_DIVERGED, 0;
+    if (!isfinite(rn)) {
+      failed_because(md, "a non-finite residual");
+      return *status = CELL_INC_DIVERGED, 0;
+    }
     have_dir = 0;
     tries = 0;
     /* releases are decided on nearly equilibrated iterates only: the contact forces of
@@ -685,8 +714,16 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
       *status = CELL_INC_CONVERGED;
       return 0;
     }
-    if (*iters >= o->max_iterations) break;
-    if (rn > 1e8 * fmax(r0, o->tol_force)) break; /* blowing up */
+    if (*iters >= o->max_iterations) {
+      failed_because(md, "Newton at its iteration limit (%d), the residual %.2g times the "
+                     "tolerance", *iters, rn / o->tol_force);
+      break;
+    }
+    if (rn > 1e8 * fmax(r0, o->tol_force)) { /* blowing up */
+      failed_because(md, "Newton diverged (the residual grew %.2g-fold in %d iterations)",
+                     rn / fmax(r0, o->tol_force), *iters);
+      break;
+    }
 
     for (int k = 0; k < md->neq; k++) md->rhs[k] = -md->rhs[k];
     /* inexact Newton: the linear solve need only be accurate relative to the current
@@ -705,7 +742,10 @@ int cell_model_solve(cell_model *md, const double W_target[2], double dt, double
      * nearly failed elements, a contact front) is shortened to that: the tangent says
      * nothing reliable that far away */
     const double dlim = half_element(md), dmax = track_update(md, dlim);
-    if (at_mechanism(md)) break;
+    if (at_mechanism(md)) {
+      failed_at_mechanism(md);
+      break;
+    }
     s = dmax > dlim ? dlim / dmax : 1;
     have_dir = 1;
     for (int d = 0; d < md->ndof; d++)
@@ -766,6 +806,7 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
   *iters = 0;
   *status = CELL_INC_DIVERGED;
   md->lim_node = -1, md->lim_hits = 0;
+  md->why[0] = '\0';
   int cycled = 0;
   const double lambda_n = md->pl[pd].force;
   double dlam = 0;
@@ -798,7 +839,10 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     s_bt = 1;
     double fs = force_scale(md);
     double rn = residual_norm(md, fs);
-    if (!isfinite(rn)) return *status = CELL_INC_DIVERGED, 0;
+    if (!isfinite(rn)) {
+      failed_because(md, "a non-finite residual");
+      return *status = CELL_INC_DIVERGED, 0;
+    }
     int released = 0;
     for (int p = 0; p < 2 && rn <= o->tol_release && !first; p++) {
       if (!md->pl[p].unilateral) continue;
@@ -812,7 +856,11 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
       continue;
     }
     if (!first && rn <= o->tol_force) return *status = CELL_INC_CONVERGED, 0;
-    if (*iters >= o->max_iterations) break;
+    if (*iters >= o->max_iterations) {
+      failed_because(md, "Newton on the arc at its iteration limit (%d), the residual %.2g "
+                     "times the tolerance", *iters, rn / o->tol_force);
+      break;
+    }
 
     /* K zF = -e_p and K zr = -r, both on the tangent of this iterate */
     double eta = fmin(1e-2, fmax(o->krylov_rtol, 0.1 * rn));
@@ -873,7 +921,10 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
       double a = live_dot(md, zF, zF), b = 2 * live_dot(md, zr, zF),
              c = live_dot(md, zr, zr) - dl * dl;
       double disc = b * b - 4 * a * c;
-      if (disc < 0) return *status = CELL_INC_DIVERGED, 0; /* the arc misses the path */
+      if (disc < 0) { /* the arc misses the path */
+        failed_because(md, "the arc misses the path (no real root of the arc equation)");
+        return *status = CELL_INC_DIVERGED, 0;
+      }
       double q = -0.5 * (b + copysign(sqrt(disc), b));
       double r1 = q / a, r2 = q != 0 ? c / q : -b / a;
       /* the root that keeps the increment closest in direction to the current one */
@@ -892,7 +943,10 @@ int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, do
     dmu_last = dmu;
     for (int k = 0; k < neq; k++) md->dz[k] = zr[k] + dmu * zF[k];
     track_update(md, half_element(md));
-    if (at_mechanism(md)) break;
+    if (at_mechanism(md)) {
+      failed_at_mechanism(md);
+      break;
+    }
     have_upd = 1;
     dlam += dmu;
     md->pl[pd].force = lambda_n + dlam;

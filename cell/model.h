@@ -97,6 +97,8 @@ typedef struct cell_model {
   int lim_node, lim_hits;   /* the node the Newton updates of the last increment moved
                                farthest, beyond CELL_MECHANISM_REACH half elements, and
                                in how many consecutive updates */
+  char why[128];            /* how the last increment's Newton failed, when it ended
+                               CELL_INC_DIVERGED (the stage's diagnosis) */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
   int *diag;                /* [neq] position of each diagonal entry */
   cell_linsolve *ls;
@@ -106,6 +108,11 @@ typedef struct cell_model {
   int n_assembly, n_iterations;
   double t_assembly;
 } cell_model;
+
+/* The diagnosis of an increment's outcome st: for CELL_INC_DIVERGED what ended Newton
+ * (md->why: the iteration limit and the residual left, a blow-up, a non-finite residual,
+ * a crack-tip mechanism, an arc that misses the path), otherwise cell_inc_status_name. */
+const char *cell_model_failure(const cell_model *md, cell_inc_status st);
 
 /* Build the model of scene sc on mesh m: materials, pattern, virgin state, planes at
  * L = R, nothing tied.  The scene and mesh are borrowed. */

@@ -441,7 +441,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           status = 1;
           snprintf(reason, sizeof reason,
                    "arc length: no convergence at the minimum arc length after increment %d: %s",
-                   inc, cell_inc_status_name(st));
+                   inc, cell_model_failure(md, st));
           break;
         }
         continue;
@@ -468,7 +468,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
               status = 1;
               snprintf(reason, sizeof reason,
                        "arc length: cannot land on the force %.6g after increment %d: %s", F_t,
-                       inc, cell_inc_status_name(st));
+                       inc, cell_model_failure(md, st));
               break;
             }
             continue;
@@ -558,6 +558,9 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
     inc_iters += iters;
     total_iters += iters;
     if (st != CELL_INC_CONVERGED) {
+      /* the diagnosis, should the stage stop here (the remedies below solve again) */
+      char why[sizeof md->why];
+      snprintf(why, sizeof why, "%s", cell_model_failure(md, st));
       cell_model_revert(md);
       inc_cuts++;
       total_cuts++;
@@ -638,7 +641,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         status = 1;
         snprintf(reason, sizeof reason,
                  "no convergence at the minimum step (%.3g R) after increment %d: %s", hmin / R,
-                 inc, cell_inc_status_name(st));
+                 inc, why);
         break;
       }
       continue;

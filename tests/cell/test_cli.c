@@ -1320,7 +1320,8 @@ static void expect_finite_file(const char *file)
 }
 
 /* Newton allowed two iterations and the step two halvings cannot converge: the first
- * stage stops at once (exit 3) with its diagnosis on stderr, and the file is complete,
+ * stage stops at once (exit 3) with its diagnosis on stderr (the minimum step, and why
+ * Newton failed there: the iteration limit), and the file is complete,
  * holding the initial state (increment 0) as the last converged one.  A restart whose
  * second stage hits the increment guard keeps the copied compaction and the two
  * converged unloading increments. */
@@ -1338,13 +1339,14 @@ static void test_no_convergence(void **state)
   cmd_run(&c);
   expect_status(&c, CELL_EXIT_STOPPED);
   expect_err_has(&c, "compaction: stopped (no convergence at the minimum step");
+  expect_err_has(&c, "Newton at its iteration limit (2)");
   expect_out_empty(&c);
   finish(&c);
   cmd_free(&c);
   json_summary js;
   info_json(out, &js);
   if (!(js.nstage == 1 && !strcmp(js.stage[0], "compaction") &&
-        !strcmp(js.status[0], "stopped") && strstr(js.reason[0], "no convergence") &&
+        !strcmp(js.status[0], "stopped") && strstr(js.reason[0], "iteration limit (2)") &&
         js.rows[0] == 1 && js.last_inc[0] == 0)) {
     print_error("%s: expected only compaction, stopped for no convergence, holding "
                 "increment 0; got:\n%s", out, js.text);
