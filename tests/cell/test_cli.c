@@ -1321,10 +1321,10 @@ static void expect_finite_file(const char *file)
 
 /* Newton allowed two iterations and the step two halvings cannot converge: the first
  * stage stops at once (exit 3) with its diagnosis on stderr (the minimum step, and why
- * Newton failed there: the iteration limit), and the file is complete,
- * holding the initial state (increment 0) as the last converged one.  A restart whose
- * second stage hits the increment guard keeps the copied compaction and the two
- * converged unloading increments. */
+ * Newton failed there: the iteration limit), and the file is complete, holding the
+ * initial state (increment 0) as the last converged one.  A restart whose second stage
+ * hits the increment guard keeps the copied compaction and the two converged unloading
+ * increments. */
 static void test_no_convergence(void **state)
 {
   tcase *t = *state;
