@@ -602,6 +602,11 @@ static int held_by_damage(const cell_model *md, int n, int *worst, double *Dwors
   return 0;
 }
 
+int cell_model_mechanism_node(const cell_model *md)
+{
+  return md->lim_hits >= CELL_MECHANISM_HITS ? md->lim_node : -1;
+}
+
 /* A mechanism at a crack tip: CELL_MECHANISM_HITS consecutive updates have thrown the
  * same node beyond CELL_MECHANISM_REACH half elements, and that node is held only by
  * damaged layer elements.  Newton stops there: more iterations only crawl along the
@@ -610,8 +615,8 @@ static int at_mechanism(const cell_model *md)
 {
   int e;
   double D;
-  return md->damage_on && md->lim_hits >= CELL_MECHANISM_HITS &&
-         held_by_damage(md, md->lim_node, &e, &D);
+  const int n = cell_model_mechanism_node(md);
+  return md->damage_on && n >= 0 && held_by_damage(md, n, &e, &D);
 }
 
 /* Half an element's hoop width at the layer's inner edge: the update limit. */

@@ -167,6 +167,11 @@ int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed);
 #define CELL_MECHANISM_HITS 3
 #define CELL_MECHANISM_REACH 10
 
+/* The node of the last increment's run of far updates (lim_node after at least
+ * CELL_MECHANISM_HITS in a row: the mechanism Newton recognized, where the crack-tip
+ * remedy acts first), or -1. */
+int cell_model_mechanism_node(const cell_model *md);
+
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);
 

@@ -420,8 +420,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
            * softening elements (see cell_model_fail_crack_tip; the mechanism's, where
            * Newton recognized one) */
           if (arc_fallbacks >= 3 && md->damage_on) {
-            rc = crack_tip_at(md, md->lim_hits >= CELL_MECHANISM_HITS ? md->lim_node : -1, &tips,
-                              &tips_lost);
+            rc = crack_tip_at(md, cell_model_mechanism_node(md), &tips, &tips_lost);
             if (rc < 0) return rc;
             if (rc) arc_fallbacks = 0;
           }
@@ -572,7 +571,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
                         md->damage_on && h < h0 / 8;
       int tip = 0;
       /* the node of a mechanism the stalled Newton recognized, if any */
-      const int mech = md->lim_hits >= CELL_MECHANISM_HITS ? md->lim_node : -1;
+      const int mech = cell_model_mechanism_node(md);
       if (stall && jumps >= 200 && mech >= 0)
         /* a stall on a mechanism at a crack-tip node held only by softening elements
          * (cell_model_fail_crack_tip) once the jumps are spent: the crack advances by one
