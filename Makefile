@@ -4,6 +4,8 @@
 #   make test       set up, build, run the test suite
 #   make bench      speed against error (not part of the tests)
 #   make asan       the test suite under -fsanitize=address,undefined
+#   make regress    the golden cases (tests/golden/cases.txt) compared exactly: the guard of
+#                   every change meant to keep results (about 3 minutes on 2 cores)
 #   make deps       install missing Debian packages (as root) or print the apt-get line
 # Modules: material/ (mat_), bc/ (bc_), cell/ (cell_); each is a static library and the
 # tests of a module link only what the module needs.
@@ -41,7 +43,7 @@ TESTS      := $(TESTS_MAT) $(TESTS_BC) $(TESTS_CELL)
 
 BIN ?= bin/cellwork
 
-.PHONY: all run test check bench asan deps plots clean studies study-report
+.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update
 all: $(BIN)
 
 $(BUILD)/%.o: %.c
@@ -108,6 +110,17 @@ check: $(BIN) $(TESTS)
 asan:
 	$(MAKE) BUILD=build-asan BIN=build-asan/cellwork OPT=-O1 \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer" check
+
+# ---- regress: golden outputs, compared exactly (tests/regress.sh) ----------------------------
+# REGRESS_CASES="tiny r24" for a subset; make regress-update rewrites the goldens (only in a
+# commit that changes results on purpose, says so and gives the measured change)
+regress: deps
+	$(MAKE) $(BIN)
+	sh tests/regress.sh $(BIN)
+
+regress-update: deps
+	$(MAKE) $(BIN)
+	sh tests/regress.sh --update $(BIN)
 
 # ---- bench -------------------------------------------------------------------------
 # BENCH=hertz|compaction|pipeline|fine runs one group only
