@@ -7,8 +7,11 @@
 #   make regress    the golden cases (tests/golden/cases.txt) compared exactly: the guard of
 #                   every change meant to keep results (about 3 minutes on 2 cores)
 #   make deps       install missing Debian packages (as root) or print the apt-get line
-# Modules: material/ (mat_), bc/ (bc_), cell/ (cell_); each is a static library and the
-# tests of a module link only what the module needs.
+# Modules: common/ (cw_: the error convention, the problem kind), material/ (mat_), bc/
+# (bc_), cell/ (cell_); each is a static library and the tests of a module link only what
+# the module needs.  Each module is compiled with its own include path, the ones of the
+# modules below it and common/ only (material and bc: none; cell: both), so that a header
+# included the wrong way (bc/ or material/ reaching into cell/) fails to build.
 
 CC      ?= gcc
 OPT     ?= -O2
@@ -17,8 +20,11 @@ BUILD   ?= build
 PYTHON  ?= /usr/bin/python3
 
 PKGS      := hdf5 gsl inih
-CPPFLAGS  += -Icell -Imaterial -Ibc -I/usr/include/suitesparse \
-             $(shell pkg-config --cflags $(PKGS) 2>/dev/null) -D_XOPEN_SOURCE=700
+CPPFLAGS  += -Icommon -D_XOPEN_SOURCE=700
+INC_MAT   := -Imaterial
+INC_BC    := -Ibc
+INC_CELL  := -Icell -Imaterial -Ibc -I/usr/include/suitesparse \
+             $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
 CFLAGS    += -std=c11 $(OPT) -g -Wall -Wextra -Wshadow -MMD -MP $(SAN)
 LDFLAGS   += $(SAN)
 LDLIBS_MAT  := -lm
@@ -46,9 +52,14 @@ BIN ?= bin/cellwork
 .PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update
 all: $(BIN)
 
+# the include path of each module (tests take their module's)
+$(BUILD)/material/%.o $(BUILD)/tests/material/%.o: MOD_INC := $(INC_MAT)
+$(BUILD)/bc/%.o $(BUILD)/tests/bc/%.o:             MOD_INC := $(INC_BC)
+$(BUILD)/cell/%.o $(BUILD)/tests/cell/%.o:         MOD_INC := $(INC_CELL)
+
 $(BUILD)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(MOD_INC) $(CFLAGS) -c $< -o $@
 
 $(LIBMAT): $(call obj,$(MAT_SRC))
 	@mkdir -p $(dir $@)
@@ -66,7 +77,7 @@ $(BIN): $(BUILD)/cell/main.o $(LIBCELL) $(LIBBC) $(LIBMAT)
 
 $(TESTS_MAT): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBMAT)
 	$(CC) $(LDFLAGS) $^ $(TESTLIBS) $(LDLIBS_MAT) -o $@
-$(TESTS_BC): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBBC) $(LIBMAT)
+$(TESTS_BC): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBBC)
 	$(CC) $(LDFLAGS) $^ $(TESTLIBS) $(LDLIBS_BC) -o $@
 $(TESTS_CELL): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBCELL) $(LIBBC) $(LIBMAT)
 	$(CC) $(LDFLAGS) $^ $(TESTLIBS) $(LDLIBS_ALL) -o $@

@@ -16,7 +16,7 @@
 #ifndef BC_H
 #define BC_H
 
-#include "scene.h"
+#include "cw_kind.h"
 
 enum { BC_TOP = 0, BC_SIDE = 1 };
 typedef enum { BC_ABSENT = 0, BC_POSITION = 1, BC_FORCE = 2 } bc_control;
@@ -70,7 +70,7 @@ double bc_contact_forces(const bc_contact *c, int pl, const bc_plane *p, const d
  * coordinates x.  coord[k] receives the coordinate along the plane (x on the top plane,
  * y on the side plane), p[k] the pressure (0 at free nodes). */
 void bc_pressure(const bc_contact *c, int pl, const double *x, const double *lambda,
-                 cell_kind kind, double *coord, double *p);
+                 cw_kind kind, double *coord, double *p);
 
 /* Contact length along plane pl: the edge of the contact patch that starts at the
  * symmetry axis, between its last tied node and the first free one, placed by the

@@ -89,7 +89,7 @@ double bc_contact_forces(const bc_contact *c, int pl, const bc_plane *p, const d
 }
 
 void bc_pressure(const bc_contact *c, int pl, const double *x, const double *lambda,
-                 cell_kind kind, double *coord, double *p)
+                 cw_kind kind, double *coord, double *p)
 {
   const int along = pl == BC_TOP ? 0 : 1; /* coordinate along the plane */
   for (int k = 0; k < c->n; k++) coord[k] = x[2 * c->node[k] + along];
@@ -102,7 +102,7 @@ void bc_pressure(const bc_contact *c, int pl, const double *x, const double *lam
     for (int j = k - 1; j <= k + 1; j += 2) {
       if (j < 0 || j >= c->n) continue;
       double L = fabs(coord[j] - coord[k]);
-      if (kind == CELL_AXISYMMETRIC) {
+      if (kind == CW_AXISYMMETRIC) {
         /* r is the x coordinate on the top plane; on the side plane (x = Lx) r is the
          * constant Lx: there the tributary is 2 pi Lx L / 2 */
         double rk = x[2 * c->node[k]], rj = x[2 * c->node[j]];

@@ -74,10 +74,10 @@ typedef struct {
   double trH[8];              /* tr H_a */
 } kin;
 
-static int kinematics(cell_kind kind, const double X[8], const double u[8], double xi,
+static int kinematics(cw_kind kind, const double X[8], const double u[8], double xi,
                       double eta, kin *k)
 {
-  const int axi = kind == CELL_AXISYMMETRIC;
+  const int axi = kind == CW_AXISYMMETRIC;
   double N[4], dNxi[4], dNeta[4];
   shape(xi, eta, N, dNxi, dNeta);
   double J11 = 0, J12 = 0, J21 = 0, J22 = 0, R = 0;
@@ -181,7 +181,7 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
                  double sig[4][4], double *step_factor)
 {
   const int tangent = ec->in.tangent && K;
-  const int axi = ec->kind == CELL_AXISYMMETRIC;
+  const int axi = ec->kind == CW_AXISYMMETRIC;
   const double d = axi ? 3.0 : 2.0;
   const int fbar = ec->fbar;
   memset(f, 0, 8 * sizeof(double));

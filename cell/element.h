@@ -21,7 +21,7 @@ enum { CELL_ELEM_OK = 0, CELL_ELEM_CUT = 1 };
 
 /* Everything an element evaluation needs besides its nodal arrays. */
 typedef struct {
-  cell_kind kind;        /* plane strain or axisymmetric */
+  cw_kind kind;        /* plane strain or axisymmetric */
   const mat_props *mat;  /* material of this element */
   mat_input in;          /* damage on/off, characteristic length, dt, tangent wanted */
   int fbar;              /* 1: F-bar (default); 0: standard displacement Q4 (tests) */

@@ -445,7 +445,7 @@ static double force_scale(const cell_model *md)
     if (md->pl[p].control == BC_FORCE) f = fmax(f, fabs(md->pl[p].force));
   double s = md->sc->sigma_y > 0 ? md->sc->sigma_y : 1e-3 * md->sc->E;
   double h = md->sc->radius / md->sc->hoop_elements;
-  double area = md->kind == CELL_AXISYMMETRIC ? 2 * M_PI * md->sc->radius * h : h;
+  double area = md->kind == CW_AXISYMMETRIC ? 2 * M_PI * md->sc->radius * h : h;
   return fmax(f, 1e-3 * s * area);
 }
 

@@ -44,7 +44,7 @@ typedef struct {
 typedef struct cell_model {
   const cell_scene *sc;
   const cell_mesh *m;
-  cell_kind kind;
+  cw_kind kind;
   mat_props mat, mat_layer; /* particle; layer (the same plus damage) */
   double *lchar;            /* [nelem] characteristic length for damage */
   int nnode, nelem, ngp, ndof, neq;

@@ -938,7 +938,7 @@ static int output_create(const char *path, const cell_scene *s, const cell_mesh 
   TRY(cell_h5_attr_str(path, f, "version", version ? version : "unknown"));
   TRY(cell_h5_attr_int(path, f, "format_version", FORMAT_VERSION));
   TRY(cell_h5_attr_str(path, f, "scene_path", s->path));
-  TRY(cell_h5_attr_str(path, f, "kind", s->kind == CELL_AXISYMMETRIC ? "axisymmetric" : "plane_strain"));
+  TRY(cell_h5_attr_str(path, f, "kind", s->kind == CW_AXISYMMETRIC ? "axisymmetric" : "plane_strain"));
   TRY(cell_h5_attr_str(path, f, "created", created));
   TRY(cell_h5_group(path, f, "scene", 1, &g));
   scene_ctx sc = {path, g};

@@ -89,7 +89,7 @@ void cell_results_compute(const cell_scene *sc, const cell_stage_record *recs, i
       const double *rw = c->rows + (size_t)i * CELL_H_NCOL;
       double a = rw[CELL_H_A_TOP];
       if (a <= 0) continue;
-      double area = sc->kind == CELL_AXISYMMETRIC ? M_PI * a * a : a;
+      double area = sc->kind == CW_AXISYMMETRIC ? M_PI * a * a : a;
       peak = fmax(peak, rw[CELL_H_FY] / (area * (sc->sigma_y > 0 ? sc->sigma_y : 1)));
     }
     res->peak_compaction_stress = peak;

@@ -43,7 +43,7 @@
 #define NAMES_MAX 5
 
 /* Enumerations are stored through memcpy of an int: they must have the size of one. */
-_Static_assert(sizeof(cell_kind) == sizeof(int), "cell_kind must have the size of int");
+_Static_assert(sizeof(cw_kind) == sizeof(int), "cw_kind must have the size of int");
 _Static_assert(sizeof(cell_cohesion) == sizeof(int), "cell_cohesion must have the size of int");
 _Static_assert(sizeof(cell_stage_id) == sizeof(int), "cell_stage_id must have the size of int");
 
@@ -118,7 +118,7 @@ static const scene_key keys[NKEY] = {
               .doc = "N, layer elements along the quarter arc; thesis: 120, 360, 1080"},
   [K_KIND] = {KE("geometry", "kind"), .def = "plane_strain", .nnames = 2,
               .names = {"plane_strain", "axisymmetric"},
-              .values = {CELL_PLANE_STRAIN, CELL_AXISYMMETRIC}, AT(kind),
+              .values = {CW_PLANE_STRAIN, CW_AXISYMMETRIC}, AT(kind),
               .doc = "plane-strain unit cell, or axisymmetric (r, z) sphere"},
   [K_CORE_SIZE] = {KD("geometry", "core_size"), .def = "0.1", OPEN_CLOSED(0, 1),
                    AT(core_size), .doc = "coarsest core element size, at the centre, over R"},

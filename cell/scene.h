@@ -10,12 +10,13 @@
 #define CELL_SCENE_H
 
 #include <stdio.h>
+
+#include "cw_kind.h"
 #include "mat.h"
 
 #define CELL_MAX_STAGES 8
 #define CELL_MAX_LIST 32
 
-typedef enum { CELL_PLANE_STRAIN = 0, CELL_AXISYMMETRIC = 1 } cell_kind;
 typedef enum { CELL_COHESIONLESS = 0, CELL_FULL = 1, CELL_PARTIAL = 2 } cell_cohesion;
 typedef enum {
   CELL_STAGE_COMPACTION = 0,
@@ -35,7 +36,7 @@ typedef struct {
   double radius;          /* R > 0 */
   double layer_thickness; /* t, 0 < t < R; default R/30 */
   int hoop_elements;      /* N >= 4 layer elements along the quarter arc */
-  cell_kind kind;         /* plane_strain | axisymmetric */
+  cw_kind kind;           /* plane_strain | axisymmetric */
   double core_size;       /* coarsest core element size at the centre, over R */
   double core_growth;     /* growth rate of the core element size away from the arc */
 

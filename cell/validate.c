@@ -54,7 +54,7 @@ int cell_hertz_compare(const cell_scene *sc, const cell_stage_record *r, int row
 {
   CW_CHECK(row >= 0 && row < r->nrow, CW_ERR_INPUT, "row %d outside the history (%d rows)",
            row, r->nrow);
-  const int axi = sc->kind == CELL_AXISYMMETRIC;
+  const int axi = sc->kind == CW_AXISYMMETRIC;
   const double *h = r->rows + (size_t)row * CELL_H_NCOL;
   bc_hertz_params hp = {.dim = axi ? 3 : 2, .R = sc->radius, .Estar = bc_estar(sc->E, sc->nu)};
   bc_hertz_state hs;
@@ -212,7 +212,7 @@ int cell_validation_compute(const cell_scene *sc, const cell_stage_record *unl,
   if (unl->n_arc < 1 || !unl->top_x || !unl->top_p)
     return not_validation(v, "the unloading stage has no contact pressure profiles");
   const double *h0 = unl->rows;
-  v->dim = sc->kind == CELL_AXISYMMETRIC ? 3 : 2;
+  v->dim = sc->kind == CW_AXISYMMETRIC ? 3 : 2;
   v->cohesion = sc->cohesion;
   v->N = sc->hoop_elements;
   v->R = sc->radius;

@@ -76,7 +76,7 @@ static int patch_assemble(const cell_elem_ctx *ec, const double *u, mat_state *s
 
 /* Patch test: boundary nodes follow the homogeneous field u = (F - I) X; Newton on the
  * interior node must find the homogeneous position and a uniform stress. */
-static void patch_test(cell_kind kind, const double F[4], double F33, double sigma_y)
+static void patch_test(cw_kind kind, const double F[4], double F33, double sigma_y)
 {
   mat_props mp = props(sigma_y);
   cell_elem_ctx ec = {.kind = kind, .mat = &mp, .fbar = 1};
@@ -117,24 +117,24 @@ static void test_patch_plane_strain_stretch(void **state)
 {
   (void)state;
   const double F[4] = {1.13, 0, 0, 0.91};
-  patch_test(CELL_PLANE_STRAIN, F, 1, 0);
-  patch_test(CELL_PLANE_STRAIN, F, 1, 1); /* plastic */
+  patch_test(CW_PLANE_STRAIN, F, 1, 0);
+  patch_test(CW_PLANE_STRAIN, F, 1, 1); /* plastic */
 }
 
 static void test_patch_plane_strain_shear(void **state)
 {
   (void)state;
   const double F[4] = {1.02, 0.31, -0.07, 0.97};
-  patch_test(CELL_PLANE_STRAIN, F, 1, 0);
-  patch_test(CELL_PLANE_STRAIN, F, 1, 1);
+  patch_test(CW_PLANE_STRAIN, F, 1, 0);
+  patch_test(CW_PLANE_STRAIN, F, 1, 1);
 }
 
 static void test_patch_axisymmetric_stretch(void **state)
 {
   (void)state;
   const double F[4] = {1.08, 0, 0, 0.87};
-  patch_test(CELL_AXISYMMETRIC, F, 1.08, 0);
-  patch_test(CELL_AXISYMMETRIC, F, 1.08, 1);
+  patch_test(CW_AXISYMMETRIC, F, 1.08, 0);
+  patch_test(CW_AXISYMMETRIC, F, 1.08, 1);
 }
 
 /* Current-area integral of each patch node's shape function, 2x2 Gauss on the current
@@ -171,7 +171,7 @@ static void test_patch_axisymmetric_shear(void **state)
   const double F[4] = {1.04, 0, 0.23, 0.95};
   for (int plastic = 0; plastic < 2; plastic++) {
     mat_props mp = props(plastic ? 1 : 0);
-    cell_elem_ctx ec = {.kind = CELL_AXISYMMETRIC, .mat = &mp, .fbar = 1};
+    cell_elem_ctx ec = {.kind = CW_AXISYMMETRIC, .mat = &mp, .fbar = 1};
     ec.in.tangent = 1;
     mat_state st[16];
     for (int g = 0; g < 16; g++) mat_state_init(&st[g]);
@@ -205,7 +205,7 @@ static void test_patch_axisymmetric_shear(void **state)
 }
 
 /* Element tangent against central differences of the internal force. */
-static void fd_tangent(cell_kind kind, double sigma_y, int fbar, double amp)
+static void fd_tangent(cw_kind kind, double sigma_y, int fbar, double amp)
 {
   mat_props mp = props(sigma_y);
   cell_elem_ctx ec = {.kind = kind, .mat = &mp, .fbar = fbar};
@@ -245,7 +245,7 @@ static void fd_tangent(cell_kind kind, double sigma_y, int fbar, double amp)
 
 /* The tangent with damage active, per point and per element (the element couples its
  * points through one damage state), from an initiated, plastic state. */
-static void fd_tangent_damage(cell_kind kind, int element_damage)
+static void fd_tangent_damage(cw_kind kind, int element_damage)
 {
   mat_props mp = props(1);
   mp.n_init = 2;
@@ -333,7 +333,7 @@ static void test_tangent_fd_damage(void **state)
 {
   (void)state;
   for (int kind = 0; kind < 2; kind++)
-    for (int e = 0; e < 2; e++) fd_tangent_damage((cell_kind)kind, e);
+    for (int e = 0; e < 2; e++) fd_tangent_damage((cw_kind)kind, e);
 }
 
 /* One layer element in uniaxial tension with damage (issue 4): the energy dissipated
@@ -358,7 +358,7 @@ static double band_energy(double viscosity, int nsteps)
   mp.dmax = 0.999;
   mp.viscosity = viscosity;
   const double h = 0.05;
-  cell_elem_ctx ec = {.kind = CELL_PLANE_STRAIN, .mat = &mp, .fbar = 1, .element_damage = 1};
+  cell_elem_ctx ec = {.kind = CW_PLANE_STRAIN, .mat = &mp, .fbar = 1, .element_damage = 1};
   ec.in.tangent = 1;
   ec.in.damage = 1;
   ec.in.length = h;
@@ -432,9 +432,9 @@ static void test_tangent_fd(void **state)
   (void)state;
   for (int kind = 0; kind < 2; kind++)
     for (int fbar = 0; fbar < 2; fbar++) {
-      fd_tangent((cell_kind)kind, 0, fbar, 1);    /* elastic, moderate */
-      fd_tangent((cell_kind)kind, 0, fbar, 4);    /* elastic, large */
-      fd_tangent((cell_kind)kind, 1, fbar, 4);    /* plastic, large */
+      fd_tangent((cw_kind)kind, 0, fbar, 1);    /* elastic, moderate */
+      fd_tangent((cw_kind)kind, 0, fbar, 4);    /* elastic, large */
+      fd_tangent((cw_kind)kind, 1, fbar, 4);    /* plastic, large */
     }
 }
 
@@ -444,7 +444,7 @@ static void test_rotation(void **state)
 {
   (void)state;
   mat_props mp = props(1);
-  cell_elem_ctx ec = {.kind = CELL_PLANE_STRAIN, .mat = &mp, .fbar = 1};
+  cell_elem_ctx ec = {.kind = CW_PLANE_STRAIN, .mat = &mp, .fbar = 1};
   ec.in.tangent = 0;
   const double X[8] = {0.3, 0.2, 0.71, 0.26, 0.8, 0.63, 0.35, 0.58};
   const double u[8] = {0.12, -0.17, 0.23, -0.05, 0.09, -0.28, -0.07, -0.2};

@@ -30,7 +30,7 @@ static int test_N(void)
   return e ? atoi(e) : 720;
 }
 
-static void hertz(cell_kind kind, double tol_a, double tol_p)
+static void hertz(cw_kind kind, double tol_a, double tol_p)
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -80,13 +80,13 @@ static void hertz(cell_kind kind, double tol_a, double tol_p)
 static void test_hertz_cylinder(void **state)
 {
   (void)state;
-  hertz(CELL_PLANE_STRAIN, 0.02, 0.03);
+  hertz(CW_PLANE_STRAIN, 0.02, 0.03);
 }
 
 static void test_hertz_sphere(void **state)
 {
   (void)state;
-  hertz(CELL_AXISYMMETRIC, 0.02, 0.03);
+  hertz(CW_AXISYMMETRIC, 0.02, 0.03);
 }
 
 int main(void)

@@ -63,7 +63,7 @@ static void scene_for(const mesh_case *c, cell_scene *s)
   s->radius = c->R;
   s->layer_thickness = c->t;
   s->hoop_elements = c->N;
-  s->kind = CELL_PLANE_STRAIN;
+  s->kind = CW_PLANE_STRAIN;
   s->core_size = 0.1;
   s->core_growth = 0.15;
 }

@@ -23,7 +23,7 @@ static cell_newton_opts opts(void)
   return o;
 }
 
-static void small_scene(cell_scene *s, cell_kind kind, double sigma_y)
+static void small_scene(cell_scene *s, cw_kind kind, double sigma_y)
 {
   cell_scene_defaults(s);
   s->hoop_elements = 10;
@@ -77,7 +77,7 @@ static void fd_column(cell_model *md, int k, double h, double *col)
   free(rp);
 }
 
-static void global_tangent(cell_kind kind, double sigma_y)
+static void global_tangent(cw_kind kind, double sigma_y)
 {
   cell_scene s;
   small_scene(&s, kind, sigma_y);
@@ -146,9 +146,9 @@ static void global_tangent(cell_kind kind, double sigma_y)
 static void test_global_tangent_fd(void **state)
 {
   (void)state;
-  global_tangent(CELL_PLANE_STRAIN, 0);
-  global_tangent(CELL_PLANE_STRAIN, 1);
-  global_tangent(CELL_AXISYMMETRIC, 1);
+  global_tangent(CW_PLANE_STRAIN, 0);
+  global_tangent(CW_PLANE_STRAIN, 1);
+  global_tangent(CW_AXISYMMETRIC, 1);
 }
 
 /* Contact invariants after every increment of a compaction against both planes: tied
@@ -159,7 +159,7 @@ static void test_contact_invariants(void **state)
 {
   (void)state;
   cell_scene s;
-  small_scene(&s, CELL_PLANE_STRAIN, 1);
+  small_scene(&s, CW_PLANE_STRAIN, 1);
   s.hoop_elements = 24;
   s.layer_thickness = 1.0 / 30;
   cell_mesh *m;
@@ -356,7 +356,7 @@ static void test_crack_tip_failure(void **state)
 {
   (void)state;
   cell_scene s;
-  small_scene(&s, CELL_PLANE_STRAIN, 1);
+  small_scene(&s, CW_PLANE_STRAIN, 1);
   cell_mesh *m;
   assert_int_equal(cell_mesh_create(&s, &m), 0);
   cell_model *md;

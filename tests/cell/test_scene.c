@@ -242,7 +242,7 @@ static void test_defaults(void **state)
   EXPECT_D(radius, 1);
   EXPECT_D(layer_thickness, 1.0 / 30);
   EXPECT_I(hoop_elements, 360);
-  EXPECT_I(kind, CELL_PLANE_STRAIN);
+  EXPECT_I(kind, CW_PLANE_STRAIN);
   EXPECT_D(core_size, 0.1);
   EXPECT_D(core_growth, 0.15);
   EXPECT_D(E, 100);
@@ -330,7 +330,7 @@ static void test_minimal(void **state)
   EXPECT_D(radius, 1);
   EXPECT_D(layer_thickness, 0.0666);
   EXPECT_I(hoop_elements, 120);
-  EXPECT_I(kind, CELL_AXISYMMETRIC);
+  EXPECT_I(kind, CW_AXISYMMETRIC);
   EXPECT_D(E, 200);
   EXPECT_D(nu, 0.25);
   EXPECT_D(sigma_y, 1);
@@ -360,7 +360,7 @@ static void test_hertz(void **state)
 {
   (void)state;
   static const char *const files[2] = {SCENES "/hertz-cylinder.ini", SCENES "/hertz-sphere.ini"};
-  static const cell_kind kinds[2] = {CELL_PLANE_STRAIN, CELL_AXISYMMETRIC};
+  static const cw_kind kinds[2] = {CW_PLANE_STRAIN, CW_AXISYMMETRIC};
   for (int i = 0; i < 2; i++) {
     cell_scene s;
     load_ok(&s, files[i], 0, NULL);
@@ -394,7 +394,7 @@ static void test_layout(void **state)
   EXPECT_D(radius, 2);
   EXPECT_D(layer_thickness, 2.0 / 30); /* default radius/30 follows the radius */
   EXPECT_I(hoop_elements, 180);
-  EXPECT_I(kind, CELL_AXISYMMETRIC);
+  EXPECT_I(kind, CW_AXISYMMETRIC);
   EXPECT_I(n_profiles_at, CELL_MAX_LIST);
   for (int i = 0; i < CELL_MAX_LIST; i++) {
     char want[32];
@@ -473,7 +473,7 @@ static void test_overrides(void **state)
   EXPECT_I(hoop_elements, 1080);
   EXPECT_D(E, 300);
   EXPECT_I(n_stages, 2);
-  EXPECT_I(kind, CELL_AXISYMMETRIC); /* from the file */
+  EXPECT_I(kind, CW_AXISYMMETRIC); /* from the file */
   EXPECT_D(sigma_y, 0);              /* from the file */
   /* rd overridden: it replaces the file's contact-radius target. */
   EXPECT_D(rd, 0.95);
@@ -486,7 +486,7 @@ static void test_overrides(void **state)
   /* An override beats the file, value by value. */
   char *sets2[] = {"geometry.kind=plane_strain", "compaction.contact_radius=0.2"};
   load_ok(&s, SCENES "/hertz-sphere.ini", 2, sets2);
-  EXPECT_I(kind, CELL_PLANE_STRAIN);
+  EXPECT_I(kind, CW_PLANE_STRAIN);
   EXPECT_D(contact_radius, 0.2);
   EXPECT_D(rd, 0);
 
@@ -721,7 +721,7 @@ static void test_check_struct(void **state)
   s.contact_radius = 0.3;
   check_fails(&s, "[compaction] contact_radius: give either rd or contact_radius");
   cell_scene_defaults(&s);
-  s.kind = (cell_kind)7;
+  s.kind = (cw_kind)7;
   check_fails(&s, "[geometry] kind: invalid value 7");
   cell_scene_defaults(&s);
   s.n_stages = 0;

@@ -98,7 +98,7 @@ typedef struct {
   cell_validation v;
 } vrun;
 
-static void validation_scene(cell_scene *s, cell_kind kind, cell_cohesion coh)
+static void validation_scene(cell_scene *s, cw_kind kind, cell_cohesion coh)
 {
   cell_scene_defaults(s);
   s->kind = kind;
@@ -120,7 +120,7 @@ static void validation_scene(cell_scene *s, cell_kind kind, cell_cohesion coh)
 }
 
 /* Compaction to a0 = 0.31 R, then unloading, on one model; then the comparison. */
-static void run_cell(vrun *r, cell_kind kind, cell_cohesion coh)
+static void run_cell(vrun *r, cw_kind kind, cell_cohesion coh)
 {
   memset(r, 0, sizeof(*r));
   validation_scene(&r->s, kind, coh);
@@ -414,7 +414,7 @@ static void test_cohesionless_sphere(void **state)
   (void)state;
   vrun *r = calloc(1, sizeof(*r));
   assert_non_null(r);
-  run_cell(r, CELL_AXISYMMETRIC, CELL_COHESIONLESS);
+  run_cell(r, CW_AXISYMMETRIC, CELL_COHESIONLESS);
   /* c: 0.025 a0 everywhere; load at P/P0 = 0.1: 0.05; RMS 0.13; M&J beats Hertz down to
    * P/P0 = 0.25 (levels 1..3) */
   check_cohesionless(r, 0.025, 0.025, 0.05, 0.13, 3);
@@ -434,7 +434,7 @@ static void test_cohesionless_cylinder(void **state)
   (void)state;
   vrun *r = calloc(1, sizeof(*r));
   assert_non_null(r);
-  run_cell(r, CELL_PLANE_STRAIN, CELL_COHESIONLESS);
+  run_cell(r, CW_PLANE_STRAIN, CELL_COHESIONLESS);
   /* c: 0.03 a0 at P/P0 >= 0.25, 0.08 at 0.1 (ill conditioned), load 0.05 at 0.1;
    * RMS 0.12; M&J beats Hertz at P/P0 = 0.75, 0.5 */
   check_cohesionless(r, 0.03, 0.08, 0.05, 0.12, 2);
@@ -447,7 +447,7 @@ static void test_full_cohesion_sphere(void **state)
   (void)state;
   vrun *r = calloc(1, sizeof(*r));
   assert_non_null(r);
-  run_cell(r, CELL_AXISYMMETRIC, CELL_FULL);
+  run_cell(r, CW_AXISYMMETRIC, CELL_FULL);
   const cell_validation *v = &r->v;
   check_levels(v, 1e-2);
   const cell_val_level *E = &v->lev[v->nlevel - 1];
@@ -468,7 +468,7 @@ static void test_not_validation(void **state)
 {
   (void)state;
   cell_scene s;
-  validation_scene(&s, CELL_AXISYMMETRIC, CELL_COHESIONLESS);
+  validation_scene(&s, CW_AXISYMMETRIC, CELL_COHESIONLESS);
   cell_stage_record r;
   assert_int_equal(cell_record_init(&r, CELL_STAGE_UNLOADING, 4), 0);
   double row[CELL_H_NCOL] = {0};
