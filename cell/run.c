@@ -147,21 +147,6 @@ static int same_file(const char *a, const char *b)
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
-static int stage_by_name(const char *name, cell_stage_id *id)
-{
-  for (int i = 0; i < CELL_STAGE_COUNT; i++)
-    if (!strcmp(name, cell_stage_name((cell_stage_id)i))) {
-      *id = (cell_stage_id)i;
-      return 0;
-    }
-  return -1;
-}
-
-static int is_probe(cell_stage_id id)
-{
-  return id == CELL_STAGE_PROBE_NORMAL || id == CELL_STAGE_PROBE_TRANSVERSE;
-}
-
 int cell_run(const cell_run_opts *o)
 {
   /* from here on SIGINT and SIGTERM are polled, never fatal: nothing is half written */
@@ -175,20 +160,21 @@ int cell_run(const cell_run_opts *o)
 
   /* which stages, from which state */
   cell_stage_id from_id = CELL_STAGE_COUNT;
-  if (o->from_stage && stage_by_name(o->from_stage, &from_id)) {
+  if (o->from_stage && cell_stage_by_name(o->from_stage, &from_id)) {
     fprintf(stderr, "cellwork: --from %s:%s: unknown stage '%s'\n", o->from_file, o->from_stage,
             o->from_stage);
     return CELL_EXIT_INPUT;
   }
   cell_stage_def defs[CELL_MAX_STAGES];
   int nrun = 0;
-  if (o->from_stage && is_probe(from_id)) {
+  if (o->from_stage && cell_stage_is_probe(from_id)) {
     fprintf(stderr, "cellwork: --from %s:%s: a probe's end starts nothing; restart from the "
             "stage before the probes\n", o->from_file, o->from_stage);
     return CELL_EXIT_INPUT;
   }
   for (int i = 0; i < sc.n_stages; i++) {
-    if (o->from_stage && sc.stages[i] <= from_id) continue; /* done in the source run */
+    /* done in the source run */
+    if (o->from_stage && cell_stage_rank(sc.stages[i]) <= cell_stage_rank(from_id)) continue;
     if (cell_stage_define(&sc, sc.stages[i], &defs[nrun])) {
       fprintf(stderr, "cellwork: %s: [run] stages: stage '%s' cannot run in this scene\n",
               sc.path, cell_stage_name(sc.stages[i]));
@@ -240,7 +226,7 @@ int cell_run(const cell_run_opts *o)
      * (and its results) describe the whole life */
     for (int i = 0; i < CELL_STAGE_COUNT; i++) {
       cell_stage_id id = (cell_stage_id)i;
-      if (id > from_id) break;
+      if (cell_stage_rank(id) > cell_stage_rank(from_id)) continue;
       cell_stage_record *r = &recs[nrec];
       r->id = id;
       int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
@@ -262,7 +248,7 @@ int cell_run(const cell_run_opts *o)
   for (int i = 0; i < nrun; i++) {
     const cell_stage_def *d = &defs[i];
     /* both probes start from one state: the end of the last stage that is not a probe */
-    if (is_probe(d->id) && have_base) {
+    if (cell_stage_is_probe(d->id) && have_base) {
       if (cell_model_load(md, &base)) {
         exit_status = CELL_EXIT_ERROR;
         goto out;
@@ -285,7 +271,7 @@ int cell_run(const cell_run_opts *o)
       fprintf(stderr, "cellwork: %s: %s (%s), %d increments, %d Newton iterations, %.1f s\n",
               cell_stage_name(d->id), r->status ? "stopped" : "converged", r->reason,
               r->increments, r->iterations, r->t_wall);
-    if (!is_probe(d->id)) {
+    if (!cell_stage_is_probe(d->id)) {
       cell_checkpoint_free(&base);
       if (cell_checkpoint_copy(&base, &r->ck)) {
         exit_status = CELL_EXIT_ERROR;
@@ -306,7 +292,7 @@ int cell_run(const cell_run_opts *o)
       exit_status = strstr(r->reason, "interrupted") ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
       /* a probe that stops leaves the other one its own start (the same ejected state):
        * it still runs; any other stage that stops ends the run */
-      if (exit_status == CELL_EXIT_SIGNAL || !is_probe(d->id)) break;
+      if (exit_status == CELL_EXIT_SIGNAL || !cell_stage_is_probe(d->id)) break;
     }
   }
   cell_results res;

@@ -40,7 +40,7 @@
 #define MSG_MAX 768                       /* one error message */
 #define VALUE_MAX 2048                    /* one formatted value (lists included) */
 #define PIECE_MAX 128                     /* one entry of a list */
-#define NAMES_MAX 5
+#define NAMES_MAX 3 /* names of an enumeration key (the stages: stage_table.c) */
 
 /* Enumerations are stored through memcpy of an int: they must have the size of one. */
 _Static_assert(sizeof(cw_kind) == sizeof(int), "cw_kind must have the size of int");
@@ -53,7 +53,8 @@ typedef enum {
   T_ENUM,   /* one name of `names`, stored as the matching `values` entry (an int) */
   T_LIST,   /* comma-separated numbers: count at off_n, entries at off */
   T_TABLE,  /* comma-separated eta:eps0 pairs: count at off_n, eta at off, eps0 at off2 */
-  T_STAGES  /* space-separated stage names: count at off_n, cell_stage_id at off */
+  T_STAGES  /* space-separated stage names (stage_table.h): count at off_n, cell_stage_id
+               at off */
 } key_type;
 
 enum { ORDER_NONE = 0, ORDER_INCREASING = 1, ORDER_DECREASING = -1 };
@@ -70,7 +71,7 @@ typedef struct {
   const char *note;    /* conditions beyond [lo, hi] (cross-key checks), for the docs */
   int none_ok;         /* T_DOUBLE: "none" is admissible and stored as 0 */
   int order;           /* T_LIST: entries strictly increasing or decreasing */
-  int nnames;          /* T_ENUM, T_STAGES */
+  int nnames;          /* T_ENUM (T_STAGES: the stage table's) */
   const char *names[NAMES_MAX];
   int values[NAMES_MAX];
   size_t off, off_n, off2; /* where the value goes in cell_scene */
@@ -250,10 +251,6 @@ static const scene_key keys[NKEY] = {
   [K_STAGES] = {.section = "run", .key = "stages", .type = T_STAGES,
                 .def = "compaction unloading ejection probe-normal probe-transverse",
                 .nnames = CELL_STAGE_COUNT,
-                .names = {"compaction", "unloading", "ejection", "probe-normal",
-                          "probe-transverse"},
-                .values = {CELL_STAGE_COMPACTION, CELL_STAGE_UNLOADING, CELL_STAGE_EJECTION,
-                           CELL_STAGE_PROBE_NORMAL, CELL_STAGE_PROBE_TRANSVERSE},
                 .note = "in this order (stages may be left out; a run may start later from "
                         "a checkpoint); the probes in either order; no duplicates",
                 AT(stages), .off_n = offsetof(cell_scene, n_stages), .cap = CELL_MAX_STAGES,
@@ -523,12 +520,21 @@ static void must_be(const scene_key *k, char *buf, size_t n)
   snprintf(buf, n, "must be %s%s", (r[0] == '(' || r[0] == '[') ? "in " : "", r);
 }
 
+/* The i-th name of an enumeration key and its value: the key's own, or for the stage
+ * list the stage table's (the stage id). */
+static const char *name_of(const scene_key *k, int i)
+{
+  return k->type == T_STAGES ? cell_stage_name((cell_stage_id)i) : k->names[i];
+}
+
+static int value_of(const scene_key *k, int i) { return k->type == T_STAGES ? i : k->values[i]; }
+
 static void names_text(const scene_key *k, const char *quote, char *buf, size_t n)
 {
   size_t len = 0;
   buf[0] = '\0';
   for (int i = 0; i < k->nnames; i++)
-    append(buf, n, &len, "%s%s%s%s", i ? ", " : "", quote, k->names[i], quote);
+    append(buf, n, &len, "%s%s%s%s", i ? ", " : "", quote, name_of(k, i), quote);
 }
 
 /* ---- parsing values ------------------------------------------------------------------- */
@@ -690,7 +696,7 @@ static int parse_stages(const scene_key *k, const char *v, cell_scene *s, char *
     if (!bad && !piece[0]) continue;
     int id = -1;
     for (int i = 0; i < k->nnames && !bad; i++)
-      if (strcmp(piece, k->names[i]) == 0) id = k->values[i];
+      if (strcmp(piece, name_of(k, i)) == 0) id = value_of(k, i);
     if (id < 0) {
       names_text(k, "", all, sizeof all);
       snprintf(msg, n, "unknown stage '%s' (stages: %s)", echo(piece, e, sizeof e), all);
@@ -756,7 +762,7 @@ static int parse_value(const scene_key *k, const char *v, cell_scene *s, char *m
 static const char *enum_name(const scene_key *k, int v)
 {
   for (int i = 0; i < k->nnames; i++)
-    if (k->values[i] == v) return k->names[i];
+    if (value_of(k, i) == v) return name_of(k, i);
   return "?";
 }
 
@@ -820,8 +826,6 @@ static int later(const scene_prov *prov, int a, int b)
     return b;
   return a;
 }
-
-static int stage_rank(int id) { return id >= CELL_STAGE_PROBE_NORMAL ? 3 : id; }
 
 /* The conditions on one key alone.  0, or -1 with a message. */
 static int check_key(const scene_key *k, const cell_scene *s, char *msg, size_t n)
@@ -932,14 +936,14 @@ static int check_key(const scene_key *k, const cell_scene *s, char *msg, size_t 
       }
       for (int j = 0; j < i; j++)
         if (id[j] == id[i]) {
-          snprintf(msg, n, "stage '%s' is given twice", k->names[id[i]]);
+          snprintf(msg, n, "stage '%s' is given twice", cell_stage_name((cell_stage_id)id[i]));
           return -1;
         }
-      if (i && stage_rank(id[i]) < stage_rank(id[i - 1])) {
+      if (i && cell_stage_rank((cell_stage_id)id[i]) < cell_stage_rank((cell_stage_id)id[i - 1])) {
         snprintf(msg, n,
                  "stage '%s' cannot come after '%s' (order: compaction unloading ejection, "
                  "then the probes in either order)",
-                 k->names[id[i]], k->names[id[i - 1]]);
+                 cell_stage_name((cell_stage_id)id[i]), cell_stage_name((cell_stage_id)id[i - 1]));
         return -1;
       }
     }
@@ -1010,10 +1014,10 @@ static int scene_verify(const cell_scene *s, const scene_prov *prov, int *bad, c
 
   if (!s->side_wall)
     for (int i = 0; i < s->n_stages; i++)
-      if (s->stages[i] == CELL_STAGE_EJECTION || s->stages[i] == CELL_STAGE_PROBE_TRANSVERSE) {
+      if (cell_stage_info_of(s->stages[i])->side_wall) {
         *bad = later(prov, K_STAGES, K_SIDE);
         snprintf(msg, n, "stage '%s' drives the side plane: it needs side = wall",
-                 keys[K_STAGES].names[s->stages[i]]);
+                 cell_stage_name(s->stages[i]));
         return -1;
       }
 
@@ -1027,12 +1031,6 @@ static int scene_verify(const cell_scene *s, const scene_prov *prov, int *bad, c
 }
 
 /* ---- public: names, defaults, check --------------------------------------------------- */
-
-const char *cell_stage_name(cell_stage_id id)
-{
-  if ((int)id < 0 || (int)id >= CELL_STAGE_COUNT) return "?";
-  return keys[K_STAGES].names[id];
-}
 
 void cell_scene_defaults(cell_scene *s)
 {

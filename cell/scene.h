@@ -13,23 +13,12 @@
 
 #include "cw_kind.h"
 #include "mat.h"
+#include "stage_table.h"
 
 #define CELL_MAX_STAGES 8
 #define CELL_MAX_LIST 32
 
 typedef enum { CELL_COHESIONLESS = 0, CELL_FULL = 1, CELL_PARTIAL = 2 } cell_cohesion;
-typedef enum {
-  CELL_STAGE_COMPACTION = 0,
-  CELL_STAGE_UNLOADING,
-  CELL_STAGE_EJECTION,
-  CELL_STAGE_PROBE_NORMAL,
-  CELL_STAGE_PROBE_TRANSVERSE,
-  CELL_STAGE_COUNT
-} cell_stage_id;
-
-/* Names of the stages, as used in scenes and in the output: "compaction", "unloading",
- * "ejection", "probe-normal", "probe-transverse". */
-const char *cell_stage_name(cell_stage_id id);
 
 typedef struct {
   /* [geometry] */

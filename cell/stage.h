@@ -14,13 +14,6 @@
 #include "model.h"
 #include "record.h"
 
-typedef enum {
-  CELL_END_RD,             /* the relative density reaches a target */
-  CELL_END_CONTACT_RADIUS, /* the top contact radius reaches a target (validation cell) */
-  CELL_END_ZERO_FORCE,     /* the driven plane's reaction reaches zero */
-  CELL_END_PROBE           /* past the peak: drop, contact gone, or maximum travel */
-} cell_end_kind;
-
 typedef struct {
   cell_stage_id id;
   int driven;              /* BC_TOP or BC_SIDE, moved in position */
@@ -34,7 +27,8 @@ typedef struct {
   double targets[CELL_MAX_LIST + 1];
 } cell_stage_def;
 
-/* The definition of stage id for scene sc (cohesion model, side plane, targets). */
+/* The definition of stage id for scene sc: its row of the stage table (stage_table.h)
+ * with the scene's side plane, cohesion model, step and targets (stage_table.c). */
 int cell_stage_define(const cell_scene *sc, cell_stage_id id, cell_stage_def *def);
 
 /* Progress reporting: called after every converged increment (may be NULL). */
