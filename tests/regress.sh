@@ -21,16 +21,16 @@
 #                 attribute of every stage: exact, and small enough for the N = 360 scene
 #   checkpoints.h5
 #                 the checkpoint groups themselves, compared with `h5diff` (exact: no -d,
-#                 -p or --use-system-epsilon), for the cases whose checkpoints are small
-#                 (below REGRESS_H5_MAX bytes compressed); for the others a digest mismatch
-#                 names the dataset, and `REGRESS_KEEP` plus a run of the golden's commit
-#                 gives the two files to h5diff.
+#                 -p or --use-system-epsilon), for the test suite's own runs
+#                 (REGRESS_H5_CASES); for the others the digests are exact as well, a
+#                 mismatch names the dataset, and REGRESS_KEEP with a run of the golden's
+#                 commit gives the two files to h5diff.
 # Exit status 0 when every case matches, 1 otherwise (2 on a usage error).
 set -u
 cd "$(dirname "$0")/.."
 GOLDEN=${REGRESS_GOLDEN:-tests/golden}
 PY=${PYTHON:-/usr/bin/python3}
-H5_MAX=${REGRESS_H5_MAX:-400000}
+H5_CASES=${REGRESS_H5_CASES:-"tiny stuck guard r24 r24-from"}
 update=0 one=""
 if [ "${1:-}" = "--one" ]; then one=$2; shift 2; fi
 if [ "${1:-}" = "--update" ]; then update=1; shift; fi
@@ -141,9 +141,7 @@ for c in $sel; do
   if [ "$update" = 1 ]; then
     rm -rf "$g"; mkdir -p "$g"
     cp "$d/exit" "$d/stages.txt" "$d/results.txt" "$d/checkpoints.sha256" "$d"/*.csv "$g/"
-    if [ -f "$d/checkpoints.h5" ] && [ "$(wc -c < "$d/checkpoints.h5")" -le "$H5_MAX" ]; then
-      cp "$d/checkpoints.h5" "$g/"
-    fi
+    case " $H5_CASES " in *" $c "*) [ -f "$d/checkpoints.h5" ] && cp "$d/checkpoints.h5" "$g/" ;; esac
     echo "updated  $c ($(cat "$d/seconds") s)"
     continue
   fi
