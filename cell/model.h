@@ -1,5 +1,5 @@
-/* model.h -- the discrete unit cell: state, assembly and the Newton solve of one
- * increment (part of the cell module).
+/* model.h -- the discrete unit cell: state, assembly and the quantities of a state (part
+ * of the cell module; the Newton solve of an increment is newton.h).
  *
  * Unknowns: the nodal displacements and the two plane displacements W (top, side).
  * Equation k of the linear system belongs to dof k (k < ndof) or to plane p
@@ -22,24 +22,10 @@
 #include "record.h"
 #include "scene.h"
 
-/* Outcome of one increment. */
-typedef enum {
-  CELL_INC_CONVERGED = 0,
-  CELL_INC_DIVERGED = 1,   /* Newton did not converge in max_iterations, or blew up */
-  CELL_INC_CUT = 2,        /* a material point / element rejected the deformation */
-  CELL_INC_SINGULAR = 3    /* the tangent was singular */
-} cell_inc_status;
-
-const char *cell_inc_status_name(cell_inc_status s);
-
-typedef struct {
-  double tol_force, tol_disp;
-  int max_iterations;
-  int max_toggles;      /* changes of one node's contact state per increment */
-  double tol_release;   /* relative residual below which tensile nodes are released */
-  double krylov_rtol;   /* linear solves by GMRES on an earlier factorization: tolerance */
-  int krylov_maxit;     /* ... and iterations before refactorizing (0: always factorize) */
-} cell_newton_opts;
+/* The outcome of an assembly that is not an error: a material point rejected the
+ * deformation (J <= 0, an inverted element); the update must be shortened or the step cut
+ * (PETSc's function-domain error). */
+enum { CELL_ASSEMBLY_DOMAIN = 1 };
 
 typedef struct cell_model {
   const cell_scene *sc;
@@ -68,7 +54,8 @@ typedef struct cell_model {
 
   /* trial state and work arrays */
   double *ut;               /* trial displacement */
-  double *du;               /* displacement change of the last committed increment */
+  double *du;               /* displacement change of the last committed increment (with
+                               dW: the extrapolating predictor, the direction of a path) */
   double *u_prev;           /* line search: the iterate the Newton direction starts from */
   int *route_prev;          /* ... its routing */
   unsigned char *tied_prev[2]; /* ... its contact set */
@@ -83,22 +70,12 @@ typedef struct cell_model {
 
   /* linear system */
   int *Ap, *Ai, nnz;
-  double *Ax, *rhs, *dz;
-  double *dz_arc;           /* [neq] live increment of the last committed increment */
-  int dW_arc_ok;            /* dz_arc holds a direction */
-  double *work_a, *work_b, *work_c, *work_d; /* [neq] arc-length work vectors */
+  double *Ax, *rhs, *dz;    /* values, residual (right-hand side), Newton update */
+  double *work[4];          /* [neq] scratch vectors of the Newton solve */
   int track_upl;            /* assemble the fracture-process measure below */
   double upl_sum;           /* sum over the damaging layer of the plastic displacement
                                increment from the committed state */
   double *gupl;             /* [neq] its gradient on the live equations */
-  double upl_last;          /* upl_sum of the last committed increment */
-  double dlam_last;         /* change of the driven plane's force in the last increment
-                               (set by the stage driver: the arc-length predictor) */
-  int lim_node, lim_hits;   /* the node the Newton updates of the last increment moved
-                               farthest, beyond CELL_MECHANISM_REACH half elements, and
-                               in how many consecutive updates */
-  char why[128];            /* how the last increment's Newton failed, when it ended
-                               CELL_INC_DIVERGED (the stage's diagnosis) */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
   int *diag;                /* [neq] position of each diagonal entry */
   cell_linsolve *ls;
@@ -109,68 +86,26 @@ typedef struct cell_model {
   double t_assembly;
 } cell_model;
 
-/* The diagnosis of an increment's outcome st: for CELL_INC_DIVERGED what ended Newton
- * (md->why: the iteration limit and the residual left, a blow-up, a non-finite residual,
- * a crack-tip mechanism, an arc that misses the path), otherwise cell_inc_status_name. */
-const char *cell_model_failure(const cell_model *md, cell_inc_status st);
-
 /* Build the model of scene sc on mesh m: materials, pattern, virgin state, planes at
  * L = R, nothing tied.  The scene and mesh are borrowed. */
 int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out);
 void cell_model_destroy(cell_model **md);
 
-/* Solve one increment from the committed state: planes with control BC_POSITION move to
- * W_target[p], planes with BC_FORCE carry pl[p].force; dt is the pseudo-time increment.
- * The first guess is the committed displacement plus extrap times the last committed
- * increment (0: no extrapolation), which predicts the contact front well.
- * On CELL_INC_CONVERGED the trial holds the solution (not yet committed).  *iters
- * receives the Newton iterations used.  Negative return: a fatal error. */
-int cell_model_solve(cell_model *md, const double W_target[2], double dt, double extrap,
-                     const cell_newton_opts *o, int *iters, cell_inc_status *status);
-
-/* One increment of path following past a limit point: the driven plane pd is force
- * controlled and its force (pl[pd].force, compressive positive) is the load parameter,
- * found together with the displacements from one more equation:
- *  - with the damaging layer active, the fracture process grows by dl: the plastic
- *    displacement after initiation, summed over the layer elements, which grows only
- *    while the interface is breaking (fracture-process control, a dissipation-type
- *    control: the elastic-unloading branch cannot satisfy it, so the dissipative branch
- *    through a snap-back is followed; it is monotone whatever elements fail);
- *  - otherwise Crisfield's cylindrical arc length: the increment of the live unknowns
- *    has norm dl, the predictor following the last committed increment (or, at the
- *    first, moving the plane in direction dir).
- * Outcomes as cell_model_solve; CELL_INC_SINGULAR also when the plane holds no node. */
-int cell_model_solve_arclength(cell_model *md, int pd, double dl, double dir, double dt,
-                               const cell_newton_opts *o, int *iters, cell_inc_status *status);
-
 /* Accept the trial as the committed state (and fail elements whose points failed);
  * returns the number of elements that failed in this increment. */
 int cell_model_commit(cell_model *md, double dt);
 
-/* A stall at a crack tip (see cell_stage_run): an arc node whose live elements are all
- * damaged layer elements (D >= 0.5) is held by nothing but softening, perfectly plastic
- * elements -- a mechanism along the plane, where the linearization moves the node by a
- * good part of R and no step converges, not even a relaxation with the damage frozen.
- * The most damaged of those elements fails now, in the committed state: the crack
- * advances by one element, leaving 1 - D of that element's share of G undissipated
- * (*D_failed receives its D).  node >= 0 restricts the choice to that node (the one the
- * stalled updates kept moving, lim_node).  Returns 1, 0 when there is no such element,
- * negative on error. */
-int cell_model_fail_crack_tip(cell_model *md, int node, double *D_failed);
-
-/* Consecutive Newton updates that throw the same node beyond CELL_MECHANISM_REACH half
- * elements mark a mechanism there when that node is held only by damaged layer elements:
- * the increment is given up at once (CELL_INC_DIVERGED, lim_hits >= HITS, lim_node the
- * node).  The traced mechanism throws its node by 0.1-0.6 R (hundreds of half elements
- * at N = 1080); a reach of 1 also stopped slow but converging iterations at crack tips,
- * and failed twice as many elements (N = 1080, RD 0.90, G = 0.0006: 203 against 113). */
-#define CELL_MECHANISM_HITS 3
-#define CELL_MECHANISM_REACH 10
-
-/* The node of the last increment's run of far updates (lim_node after at least
- * CELL_MECHANISM_HITS in a row: the mechanism Newton recognized, where the crack-tip
- * remedy acts first), or -1. */
-int cell_model_mechanism_node(const cell_model *md);
+/* A stall at a crack tip (see remedy.c): an arc node whose live elements are all damaged
+ * layer elements (D >= Dmin, cell_newton_opts.mechanism_D) is held by nothing but
+ * softening, perfectly plastic elements -- a mechanism along the plane, where the
+ * linearization moves the node by a good part of R and no step converges, not even a
+ * relaxation with the damage frozen.  The most damaged of those elements fails now, in
+ * the committed state: the crack advances by one element, leaving 1 - D of that
+ * element's share of G undissipated (*D_failed receives its D).  node >= 0 restricts the
+ * choice to that node (the one the stalled updates kept moving:
+ * cell_newton_result.mech_node).  Returns 1, 0 when there is no such element, negative
+ * on error. */
+int cell_model_fail_crack_tip(cell_model *md, int node, double Dmin, double *D_failed);
 
 /* Throw the trial away: contact flags and planes back to the committed state. */
 void cell_model_revert(cell_model *md);
@@ -191,7 +126,7 @@ int cell_model_load(cell_model *md, const cell_checkpoint *ck);
 
 /* Assemble the internal force and (if K) the tangent of the whole trial state into the
  * model's arrays (used by the Newton solve and by the finite-difference tests).
- * Returns 0, CELL_INC_CUT as a positive outcome, or a negative error. */
+ * Returns 0, CELL_ASSEMBLY_DOMAIN as a positive outcome, or a negative error. */
 int cell_model_assemble(cell_model *md, int tangent);
 
 /* Set the trial displacement of tied and prescribed dofs from the planes (exact

@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include "cw_err.h"
+#include "newton.h"
 
 /* ---- the driver ------------------------------------------------------------------------ */
 
@@ -15,7 +16,25 @@ typedef struct {
   const cell_stage_def *def;
   double F_start;    /* reaction of the driven plane at the start */
   double travel;     /* |travel| of the driven plane in this stage */
+  cell_path_memory mem; /* the path so far, for the arc's predictor */
+  double Dmin;       /* cell_newton_opts.mechanism_D */
 } drv;
+
+/* Position control of the planes to Wt. */
+static int solve_position(cell_model *md, const double Wt[2], double dt, double extrap,
+                          const cell_newton_opts *no, cell_newton_result *res)
+{
+  cell_constraint c = {.kind = CELL_CON_POSITION, .dt = dt, .W_target = {Wt[0], Wt[1]},
+                       .extrap = extrap};
+  return cell_newton_solve(md, &c, no, res);
+}
+
+/* After a commit: the path memory follows (ok, the fracture-process growth). */
+static void remember_commit(drv *s)
+{
+  s->mem.ok = 1;
+  s->mem.upl = s->md->track_upl ? s->md->upl_sum : 0;
+}
 
 static double relative_density(cell_model *md)
 {
@@ -97,7 +116,8 @@ static void start_arc(cell_model *md, int p, int *arc, double *dl, double *dl_mi
   cell_model_impose(md);
   cell_linsolve_invalidate(md->ls);
   double n2 = 0;
-  for (int k = 0; k < md->neq; k++) n2 += md->dz_arc[k] * md->dz_arc[k];
+  for (int d = 0; d < md->ndof; d++) n2 += md->du[d] * md->du[d];
+  for (int q = 0; q < 2; q++) n2 += md->dW[q] * md->dW[q];
   *dl = sqrt(n2);
   if (!(*dl > 0)) *dl = 1e-4 * md->sc->radius;
   /* fracture-process control (a damaging layer): an element fails after a plastic
@@ -131,15 +151,15 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
     double Wt[2] = {md->W_c[0], md->W_c[1]};
     if (!moved) Wt[p] = W_jump[p];
     const double W0 = md->W_c[p];
-    int it = 0;
-    cell_inc_status st;
-    int e = cell_model_solve(md, Wt, dt, 0, no, &it, &st);
+    cell_newton_result nr;
+    int e = solve_position(md, Wt, dt, 0, no, &nr);
+    const int it = nr.iterations;
     if (e < 0) {
       md->mat_layer.viscosity = mu0;
       return e;
     }
     *total_iters += it;
-    if (st != CELL_INC_CONVERGED) {
+    if (nr.reason != CELL_NEWTON_CONVERGED) {
       cell_model_revert(md);
       dt /= 4;
       if (dt < 1e-6 * mu) break;
@@ -148,6 +168,7 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
     double dD = 0;
     for (int g = 0; g < md->ngp; g++) dD = fmax(dD, md->gpt[g].Dv - md->gp[g].Dv);
     cell_model_commit(md, 0);
+    remember_commit(s);
     s->travel += s->def->dir * (md->W_c[p] - W0);
     moved = 1;
     (*inc)++;
@@ -164,8 +185,8 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
   }
   md->mat_layer.viscosity = mu0;
   /* the relaxation increments do not continue a loading path */
-  md->dW_arc_ok = 0;
-  md->upl_last = 0;
+  s->mem.ok = 0;
+  s->mem.upl = 0;
   return rc;
 }
 
@@ -173,10 +194,11 @@ static int relax_jump(drv *s, cell_stage_record *r, int *inc, const double W_jum
  * anywhere on the arc for node < 0): counts them and sums their 1 - D.  There are at most
  * as many as layer elements.  Returns 1 when an element failed, 0 when none could,
  * negative on error. */
-static int crack_tip(cell_model *md, int node, int *tips, double *lost)
+static int crack_tip(drv *s, int node, int *tips, double *lost)
 {
+  cell_model *md = s->md;
   double Df = 0;
-  int rc = cell_model_fail_crack_tip(md, node, &Df);
+  int rc = cell_model_fail_crack_tip(md, node, s->Dmin, &Df);
   if (rc <= 0) return rc;
   (*tips)++;
   *lost += 1 - Df;
@@ -185,10 +207,10 @@ static int crack_tip(cell_model *md, int node, int *tips, double *lost)
 
 /* A stall at a crack tip where Newton may have recognized a mechanism: the element fails
  * at that node (mech >= 0), else at any node held only by damaged elements. */
-static int crack_tip_at(cell_model *md, int mech, int *tips, double *lost)
+static int crack_tip_at(drv *s, int mech, int *tips, double *lost)
 {
-  int rc = mech >= 0 ? crack_tip(md, mech, tips, lost) : 0;
-  return rc ? rc : crack_tip(md, -1, tips, lost);
+  int rc = mech >= 0 ? crack_tip(s, mech, tips, lost) : 0;
+  return rc ? rc : crack_tip(s, -1, tips, lost);
 }
 
 /* A failed arc-length increment: back to the committed state and its force, a shorter
@@ -217,6 +239,7 @@ typedef struct {
 static int accept_increment(drv *s, cell_stage_record *r, const acc_ctx *a, double travel)
 {
   cell_model_commit(s->md, fabs(travel) / s->md->sc->radius);
+  remember_commit(s);
   s->travel += travel;
   (*a->inc)++;
   r->increments++;
@@ -234,14 +257,8 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
   const cell_scene *sc = md->sc;
   const double R = sc->radius;
   const int p = def->driven;
-  cell_newton_opts no = {.tol_force = sc->tol_force,
-                         .tol_disp = sc->tol_disp,
-                         .max_iterations = sc->max_iterations,
-                         .max_toggles = 3,
-                         .tol_release = 1e-4,
-                         .krylov_rtol = 1e-10,
-                         .krylov_maxit = sc->krylov_maxit};
-  drv s = {.md = md, .def = def};
+  const cell_newton_opts no = cell_newton_opts_default(sc);
+  drv s = {.md = md, .def = def, .Dmin = no.mechanism_D};
   cell_ls_stats ls0;
   cell_linsolve_stats(md->ls, &ls0);
   double t_asm0 = md->t_assembly, t_stage0 = cell_clock();
@@ -325,24 +342,27 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         break;
       }
       const double lam_n = md->pl[p].force, W0 = md->W_c[p];
-      int iters = 0;
-      cell_inc_status st;
       /* the force change of the last increment, for the arc-length predictor */
       const int fcol = p == BC_TOP ? CELL_H_FY : CELL_H_FX;
-      md->dlam_last = r->nrow >= 2 ? r->rows[(size_t)(r->nrow - 1) * CELL_H_NCOL + fcol] -
-                                         r->rows[(size_t)(r->nrow - 2) * CELL_H_NCOL + fcol]
-                                   : 0;
-      rc = cell_model_solve_arclength(md, p, dl, def->dir, 0, &no, &iters, &st);
+      s.mem.dlam = r->nrow >= 2 ? r->rows[(size_t)(r->nrow - 1) * CELL_H_NCOL + fcol] -
+                                      r->rows[(size_t)(r->nrow - 2) * CELL_H_NCOL + fcol]
+                                : 0;
+      cell_constraint con = {.kind = md->damage_on ? CELL_CON_PROCESS : CELL_CON_ARC,
+                             .plane = p, .dl = dl, .dir = def->dir, .mem = &s.mem};
+      cell_newton_result nr;
+      char why[160];
+      rc = cell_newton_solve(md, &con, &no, &nr);
       if (rc < 0) return rc;
+      int iters = nr.iterations;
       inc_iters += iters;
       total_iters += iters;
-      if (st != CELL_INC_CONVERGED) {
+      if (nr.reason != CELL_NEWTON_CONVERGED) {
         if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
           /* the arc and displacement control both stall: a crack-tip node held only by
            * softening elements (see cell_model_fail_crack_tip; the mechanism's, where
            * Newton recognized one) */
           if (arc_fallbacks >= 3 && md->damage_on) {
-            rc = crack_tip_at(md, cell_model_mechanism_node(md), &tips, &tips_lost);
+            rc = crack_tip_at(&s, nr.mech_node, &tips, &tips_lost);
             if (rc < 0) return rc;
             if (rc) arc_fallbacks = 0;
           }
@@ -362,7 +382,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           status = 1;
           snprintf(reason, sizeof reason,
                    "arc length: no convergence at the minimum arc length after increment %d: %s",
-                   inc, cell_model_failure(md, st));
+                   inc, cell_newton_result_text(&nr, why, sizeof why));
           break;
         }
         continue;
@@ -378,18 +398,18 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
           cell_model_revert(md);
           md->pl[p].force = F_t;
           double Wt[2] = {md->W_c[0], md->W_c[1]};
-          int it2 = 0;
-          rc = cell_model_solve(md, Wt, 0, 0, &no, &it2, &st);
+          rc = solve_position(md, Wt, 0, 0, &no, &nr);
           if (rc < 0) return rc;
+          const int it2 = nr.iterations;
           inc_iters += it2;
           total_iters += it2;
-          if (st != CELL_INC_CONVERGED) {
+          if (nr.reason != CELL_NEWTON_CONVERGED) {
             /* the force step fails (a snap past the target): a shorter arc */
             if (arc_cut(md, p, lam_n, sc->step_cut, &dl, dl_min, &inc_cuts, &total_cuts)) {
               status = 1;
               snprintf(reason, sizeof reason,
                        "arc length: cannot land on the force %.6g after increment %d: %s", F_t,
-                       inc, cell_model_failure(md, st));
+                       inc, cell_newton_result_text(&nr, why, sizeof why));
               break;
             }
             continue;
@@ -469,19 +489,19 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
     double Wt[2] = {md->W_c[0], md->W_c[1]};
     Wt[p] = Wc + def->dir * step;
 
-    int iters = 0;
-    cell_inc_status st;
     /* extrapolate the last accepted increment to this step's size */
     double extrap = dW_last > 0 ? step / dW_last : 0;
     if (extrap > 2) extrap = 2;
-    rc = cell_model_solve(md, Wt, step / R, extrap, &no, &iters, &st);
+    cell_newton_result nr;
+    rc = solve_position(md, Wt, step / R, extrap, &no, &nr);
     if (rc < 0) return rc;
+    const int iters = nr.iterations;
     inc_iters += iters;
     total_iters += iters;
-    if (st != CELL_INC_CONVERGED) {
+    if (nr.reason != CELL_NEWTON_CONVERGED) {
       /* the diagnosis, should the stage stop here (the remedies below solve again) */
-      char why[sizeof md->why];
-      snprintf(why, sizeof why, "%s", cell_model_failure(md, st));
+      char why[160];
+      cell_newton_result_text(&nr, why, sizeof why);
       cell_model_revert(md);
       inc_cuts++;
       total_cuts++;
@@ -493,12 +513,12 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
                         md->damage_on && h < h0 / 8;
       int tip = 0;
       /* the node of a mechanism the stalled Newton recognized, if any */
-      const int mech = cell_model_mechanism_node(md);
+      const int mech = nr.mech_node;
       if (stall && jumps >= 200 && mech >= 0)
         /* a stall on a mechanism at a crack-tip node held only by softening elements
          * (cell_model_fail_crack_tip) once the jumps are spent: the crack advances by one
          * element */
-        tip = crack_tip(md, mech, &tips, &tips_lost);
+        tip = crack_tip(&s, mech, &tips, &tips_lost);
       if (stall && jumps < 200) {
         /* a contact edge that cracks open unstably (unloading, ejection, a probe): the
          * crack jumps (dynamically, in the real compact) at the plane position where
@@ -541,7 +561,7 @@ int cell_stage_run(cell_model *md, const cell_stage_def *def, cell_stage_record 
         /* the relaxation fails too, even with the damage frozen: a crack-tip node held
          * only by softening elements (the mechanism's, where Newton recognized one); the
          * crack advances by one element */
-        tip = crack_tip_at(md, mech, &tips, &tips_lost);
+        tip = crack_tip_at(&s, mech, &tips, &tips_lost);
       }
       if (tip < 0) return tip;
       if (tip) {

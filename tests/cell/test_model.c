@@ -13,14 +13,30 @@
 #include <cmocka.h>
 
 #include "model.h"
+#include "newton.h"
 #include "stage.h"
 
-static cell_newton_opts opts(void)
+/* Tighter than a scene's: the tests compare with analytic values. */
+static cell_newton_opts opts(const cell_scene *s)
 {
-  cell_newton_opts o = {.tol_force = 1e-10, .tol_disp = 1e-12, .max_iterations = 30,
-                        .max_toggles = 3, .tol_release = 1e-4, .krylov_rtol = 1e-12,
-                        .krylov_maxit = 0};
+  cell_newton_opts o = cell_newton_opts_default(s);
+  o.tol_force = 1e-10;
+  o.tol_disp = 1e-12;
+  o.max_iterations = 30;
+  o.krylov_rtol = 1e-12;
+  o.krylov_maxit = 0;
   return o;
+}
+
+/* One increment under position control of the planes to W; its outcome. */
+static cell_newton_reason solve(cell_model *md, const double W[2], double dt, double extrap,
+                                const cell_newton_opts *o)
+{
+  cell_constraint c = {.kind = CELL_CON_POSITION, .dt = dt, .W_target = {W[0], W[1]},
+                       .extrap = extrap};
+  cell_newton_result res;
+  assert_int_equal(cell_newton_solve(md, &c, o, &res), 0);
+  return res.reason;
 }
 
 static void small_scene(cell_scene *s, cw_kind kind, double sigma_y)
@@ -36,16 +52,14 @@ static void small_scene(cell_scene *s, cw_kind kind, double sigma_y)
 /* Compact the cell by the top plane to W_top = w in n increments (side fixed). */
 static void compact(cell_model *md, double w, int n)
 {
-  cell_newton_opts o = opts();
+  cell_newton_opts o = opts(md->sc);
   md->pl[BC_TOP].control = BC_POSITION;
   md->pl[BC_SIDE].control = BC_POSITION;
   for (int i = 1; i <= n; i++) {
     double W[2] = {w * i / n, 0};
-    int it;
-    cell_inc_status st;
-    assert_int_equal(cell_model_solve(md, W, 1.0 / n, i > 1 ? 1 : 0, &o, &it, &st), 0);
-    if (st != CELL_INC_CONVERGED) {
-      print_error("compaction increment %d: %s\n", i, cell_inc_status_name(st));
+    cell_newton_reason st = solve(md, W, 1.0 / n, i > 1 ? 1 : 0, &o);
+    if (st != CELL_NEWTON_CONVERGED) {
+      print_error("compaction increment %d: %s\n", i, cell_newton_reason_names[st]);
       fail();
     }
     cell_model_commit(md, 1.0 / n);
@@ -94,12 +108,9 @@ static void global_tangent(cw_kind kind, double sigma_y)
   md->pl[BC_TOP].force = 1.03 * cell_model_reaction(md, BC_TOP);
   md->pl[BC_TOP].control = BC_FORCE;
   {
-    cell_newton_opts o = opts();
+    cell_newton_opts o = opts(md->sc);
     double W[2] = {md->W_c[0], md->W_c[1]};
-    int it;
-    cell_inc_status st;
-    assert_int_equal(cell_model_solve(md, W, 0.01, 0, &o, &it, &st), 0);
-    assert_int_equal(st, CELL_INC_CONVERGED);
+    assert_int_equal(solve(md, W, 0.01, 0, &o), CELL_NEWTON_CONVERGED);
   }
   int ntied;
   cell_model_contact_length(md, BC_TOP, &ntied);
@@ -167,17 +178,15 @@ static void test_contact_invariants(void **state)
   assert_int_equal(cell_mesh_create(&s, &m), 0);
   assert_int_equal(cell_model_create(&s, m, &md), 0);
   const double R = s.radius;
-  cell_newton_opts o = opts();
+  cell_newton_opts o = opts(&s);
   md->pl[BC_TOP].control = BC_POSITION;
   md->pl[BC_SIDE].control = BC_POSITION;
   int max_tied_side = 0;
   for (int i = 1; i <= 40; i++) {
     double W[2] = {-0.003 * i, 0};
-    int it;
-    cell_inc_status st;
-    assert_int_equal(cell_model_solve(md, W, 0.003, i > 1, &o, &it, &st), 0);
-    if (st != CELL_INC_CONVERGED) {
-      print_error("increment %d: %s\n", i, cell_inc_status_name(st));
+    cell_newton_reason st = solve(md, W, 0.003, i > 1, &o);
+    if (st != CELL_NEWTON_CONVERGED) {
+      print_error("increment %d: %s\n", i, cell_newton_reason_names[st]);
       fail();
     }
     cell_model_commit(md, 0.003);
@@ -208,10 +217,7 @@ static void test_contact_invariants(void **state)
   md->pl[BC_TOP].control = BC_FORCE;
   md->pl[BC_TOP].force = 1.05 * F0;
   double W[2] = {md->W_c[0], md->W_c[1]};
-  int it;
-  cell_inc_status st;
-  assert_int_equal(cell_model_solve(md, W, 0.01, 0, &o, &it, &st), 0);
-  assert_int_equal(st, CELL_INC_CONVERGED);
+  assert_int_equal(solve(md, W, 0.01, 0, &o), CELL_NEWTON_CONVERGED);
   double F1 = cell_model_reaction(md, BC_TOP);
   if (!(fabs(F1 - 1.05 * F0) <= 1e-8 * F0)) {
     print_error("force-controlled plane: reaction %.17g, prescribed %.17g\n", F1, 1.05 * F0);
@@ -290,7 +296,7 @@ static void test_block_flow_stress(void **state)
   cell_mesh *m = block_mesh(4, 4, 1.0);
   cell_model *md;
   assert_int_equal(cell_model_create(&s, m, &md), 0);
-  cell_newton_opts o = opts();
+  cell_newton_opts o = opts(&s);
   md->pl[BC_TOP].control = BC_POSITION;
   md->pl[BC_SIDE].control = BC_ABSENT;
   /* tie the whole top face from the start: homogeneous compression */
@@ -300,10 +306,7 @@ static void test_block_flow_stress(void **state)
   double worst = 0;
   for (int i = 1; i <= n; i++) {
     double W[2] = {-0.3 * i / n, 0};
-    int it;
-    cell_inc_status st;
-    assert_int_equal(cell_model_solve(md, W, 0.01, i > 1, &o, &it, &st), 0);
-    assert_int_equal(st, CELL_INC_CONVERGED);
+    assert_int_equal(solve(md, W, 0.01, i > 1, &o), CELL_NEWTON_CONVERGED);
     cell_model_commit(md, 0.01);
     double eps = -log(1 + W[0]); /* logarithmic compressive strain */
     if (eps < 0.2) continue;
@@ -369,28 +372,28 @@ static void test_crack_tip_failure(void **state)
   /* node a: one element at D = 0.8, the other at 0.4 -- still firmly held */
   set_damage(md, ea[0], 0.8);
   set_damage(md, ea[1], 0.4);
-  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 0);
-  assert_int_equal(cell_model_fail_crack_tip(md, -1, &Df), 0);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, 0.5, &Df), 0);
+  assert_int_equal(cell_model_fail_crack_tip(md, -1, 0.5, &Df), 0);
   /* now both at or above 0.5: the 0.8 one fails */
   set_damage(md, ea[1], 0.6);
   /* node b: both at 0.9, more damaged, but not the node asked for */
   set_damage(md, eb[0], 0.9);
   set_damage(md, eb[1], 0.95);
-  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 1);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, 0.5, &Df), 1);
   assert_true(Df == 0.8);
   assert_true(md->efailed[ea[0]] && !md->efailed[ea[1]]);
   assert_int_equal(cell_model_failed_layer(md), 1);
   /* anywhere on the arc: the most damaged element of the unheld nodes, at node b */
-  assert_int_equal(cell_model_fail_crack_tip(md, -1, &Df), 1);
+  assert_int_equal(cell_model_fail_crack_tip(md, -1, 0.5, &Df), 1);
   assert_true(Df == 0.95);
   assert_true(md->efailed[eb[1]] && !md->efailed[eb[0]]);
   assert_false(md->held[na]);
   /* the last element at node a fails: the node is held, its candidate blocked */
-  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 1);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, 0.5, &Df), 1);
   assert_true(Df == 0.6);
   assert_true(md->held[na] && md->ct->blocked[ka]);
   assert_false(md->ct->tied[0][ka] || md->ct->tied[1][ka]);
-  assert_int_equal(cell_model_fail_crack_tip(md, na, &Df), 0);
+  assert_int_equal(cell_model_fail_crack_tip(md, na, 0.5, &Df), 0);
   cell_model_destroy(&md);
   cell_mesh_destroy(&m);
 }

@@ -1,0 +1,283 @@
+/* assemble.c -- the fixed sparsity pattern, the routing of the dofs (impose) and the
+ * assembly of the internal force and tangent into that pattern (see model.h). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cw_err.h"
+#include "model_impl.h"
+
+/* ---- pattern ------------------------------------------------------------------------ */
+
+/* The equations a dof can be routed to (besides prescribed): its own, and the equation
+ * of the plane it may be tied to (arc nodes only). */
+static int dof_targets(const cell_model *md, const unsigned char *is_arc, int d, int t[2])
+{
+  int n = 0;
+  t[n++] = d;
+  int node = d / 2, comp = d % 2;
+  if (is_arc[node]) t[n++] = md->ndof + (comp == 1 ? BC_TOP : BC_SIDE);
+  return n;
+}
+
+static int cmp_int(const void *a, const void *b)
+{
+  int x = *(const int *)a, y = *(const int *)b;
+  return (x > y) - (x < y);
+}
+
+/* Position of entry (row, col) in the CSC arrays, -1 if absent. */
+static int find_pos(const cell_model *md, int row, int col)
+{
+  int lo = md->Ap[col], hi = md->Ap[col + 1] - 1;
+  while (lo <= hi) {
+    int mid = (lo + hi) / 2, r = md->Ai[mid];
+    if (r == row) return mid;
+    if (r < row) lo = mid + 1;
+    else hi = mid - 1;
+  }
+  return -1;
+}
+
+int cell_model_build_pattern(cell_model *md)
+{
+  const cell_mesh *m = md->m;
+  const int neq = md->neq;
+  unsigned char *is_arc;
+  CW_CALLOC(is_arc, m->nnode);
+  for (int k = 0; k < m->n_arc; k++) is_arc[m->arc[k]] = 1;
+
+  /* Two passes over the elements: count the (column, row) candidates per column with
+   * duplicates, fill them, then sort and unique each column. */
+  int *cnt, *start, *rows = NULL;
+  CW_CALLOC(cnt, neq + 1);
+  CW_CALLOC(start, neq + 1);
+  for (int pass = 0; pass < 2; pass++) {
+    if (pass == 1) {
+      start[0] = 0;
+      for (int c = 0; c < neq; c++) start[c + 1] = start[c] + cnt[c];
+      rows = malloc((size_t)start[neq] * sizeof(int));
+      if (!rows) return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+      memset(cnt, 0, (neq + 1) * sizeof(int));
+    }
+    for (int e = 0; e < m->nelem; e++) {
+      int dofs[8];
+      for (int I = 0; I < 4; I++) {
+        dofs[2 * I] = 2 * m->conn[4 * e + I];
+        dofs[2 * I + 1] = 2 * m->conn[4 * e + I] + 1;
+      }
+      for (int i = 0; i < 8; i++) {
+        int ti[2], ni = dof_targets(md, is_arc, dofs[i], ti);
+        for (int j = 0; j < 8; j++) {
+          int tj[2], nj = dof_targets(md, is_arc, dofs[j], tj);
+          for (int a = 0; a < ni; a++)
+            for (int b = 0; b < nj; b++) {
+              int col = tj[b];
+              if (pass == 1) rows[start[col] + cnt[col]] = ti[a];
+              cnt[col]++;
+            }
+        }
+      }
+    }
+  }
+  /* every equation has its diagonal; the two planes couple to each other */
+  int nnz = 0;
+  CW_CALLOC(md->Ap, neq + 1);
+  int cap = start[neq] + 3 * neq;
+  md->Ai = malloc((size_t)cap * sizeof(int));
+  if (!md->Ai) return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+  for (int c = 0; c < neq; c++) {
+    int *r = rows + start[c], n = cnt[c];
+    md->Ap[c] = nnz;
+    int base = nnz;
+    for (int i = 0; i < n; i++) md->Ai[nnz++] = r[i];
+    md->Ai[nnz++] = c;
+    if (c >= md->ndof) md->Ai[nnz++] = md->ndof + (c == md->ndof ? 1 : 0);
+    qsort(md->Ai + base, nnz - base, sizeof(int), cmp_int);
+    int w = base;
+    for (int i = base; i < nnz; i++)
+      if (i == base || md->Ai[i] != md->Ai[w - 1]) md->Ai[w++] = md->Ai[i];
+    nnz = w;
+  }
+  md->Ap[neq] = nnz;
+  md->nnz = nnz;
+  free(rows);
+  free(cnt);
+  free(start);
+  free(is_arc);
+
+  CW_CALLOC(md->Ax, nnz);
+  CW_CALLOC(md->diag, neq);
+  for (int c = 0; c < neq; c++) md->diag[c] = find_pos(md, c, c);
+  CW_CALLOC(md->epos, 64 * m->nelem);
+  for (int e = 0; e < m->nelem; e++) {
+    int dofs[8];
+    for (int I = 0; I < 4; I++) {
+      dofs[2 * I] = 2 * m->conn[4 * e + I];
+      dofs[2 * I + 1] = 2 * m->conn[4 * e + I] + 1;
+    }
+    for (int i = 0; i < 8; i++)
+      for (int j = 0; j < 8; j++) md->epos[64 * e + 8 * i + j] = find_pos(md, dofs[i], dofs[j]);
+  }
+  return 0;
+}
+
+/* ---- constraints and assembly ----------------------------------------------------------- */
+
+void cell_model_impose(cell_model *md)
+{
+  const cell_mesh *m = md->m;
+  const int ndof = md->ndof;
+  for (int d = 0; d < ndof; d++) {
+    md->route[d] = d;
+    if (md->mirror[d]) {
+      md->ut[d] = 0;
+      md->route[d] = -1;
+    }
+  }
+  for (int n = 0; n < md->nnode; n++)
+    if (md->held[n])
+      for (int c = 0; c < 2; c++) {
+        md->ut[2 * n + c] = md->u[2 * n + c];
+        md->route[2 * n + c] = -1;
+      }
+  for (int p = 0; p < 2; p++) {
+    const bc_plane *pl = &md->pl[p];
+    if (pl->control == BC_ABSENT) continue;
+    double L = bc_plane_position(pl);
+    for (int k = 0; k < m->n_arc; k++) {
+      if (!md->ct->tied[p][k]) continue;
+      int d = 2 * m->arc[k] + pl->comp;
+      md->ut[d] = L - m->X[d]; /* exactly on the plane */
+      md->route[d] = pl->control == BC_FORCE ? ndof + p : -1;
+    }
+  }
+  for (int d = 0; d < ndof; d++) md->x[d] = m->X[d] + md->ut[d];
+}
+
+int cell_model_plane_live(const cell_model *md, int p)
+{
+  if (md->pl[p].control != BC_FORCE) return 0;
+  for (int k = 0; k < md->m->n_arc; k++)
+    if (md->ct->tied[p][k]) return 1;
+  return 0;
+}
+
+int cell_model_assemble(cell_model *md, int tangent)
+{
+  double t0 = cell_clock();
+  const cell_mesh *m = md->m;
+  memset(md->fint, 0, md->ndof * sizeof(double));
+  memset(md->rhs, 0, md->neq * sizeof(double));
+  if (tangent) memset(md->Ax, 0, md->nnz * sizeof(double));
+  md->step_factor = 1;
+  md->upl_sum = 0;
+  if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
+  cell_elem_ctx ec = {.kind = md->kind, .fbar = 1, .element_damage = !md->sc->damage_point};
+  ec.in.tangent = tangent;
+  ec.in.dt = 0;
+  ec.in.step_deqps = md->sc->step_deqps;
+  ec.in.step_dD = md->sc->step_dD;
+  int status = 0;
+  for (int e = 0; e < m->nelem; e++) {
+    if (md->efailed[e]) continue;
+    const int *cn = m->conn + 4 * e;
+    double X[8], ue[8], fe[8], Ke[64], sf;
+    int dofs[8];
+    for (int I = 0; I < 4; I++)
+      for (int c = 0; c < 2; c++) {
+        dofs[2 * I + c] = 2 * cn[I] + c;
+        X[2 * I + c] = m->X[2 * cn[I] + c];
+        ue[2 * I + c] = md->ut[2 * cn[I] + c];
+      }
+    int layer = m->eset[e] == CELL_SET_LAYER;
+    ec.mat = layer ? &md->mat_layer : &md->mat;
+    ec.in.damage = layer && md->damage_on;
+    double upl[9] = {0};
+    ec.upl = md->track_upl && ec.in.damage ? upl : NULL;
+    ec.in.length = md->lchar[e];
+    ec.in.dt = md->dt;
+    int rc = cell_element(&ec, X, ue, md->gp + 4 * e, md->gpt + 4 * e, fe, tangent ? Ke : NULL,
+                          (double(*)[4])(md->sigt + 16 * e), &sf);
+    if (rc != CELL_ELEM_OK) {
+      status = CELL_ASSEMBLY_DOMAIN;
+      break;
+    }
+    if (sf < md->step_factor) md->step_factor = sf;
+    if (ec.upl) {
+      md->upl_sum += upl[8];
+      for (int i = 0; i < 8; i++) {
+        int r = md->route[dofs[i]];
+        if (r >= 0) md->gupl[r] += upl[i];
+      }
+    }
+    for (int i = 0; i < 8; i++) {
+      md->fint[dofs[i]] += fe[i];
+      int r = md->route[dofs[i]];
+      if (r >= 0) md->rhs[r] += fe[i];
+    }
+    if (!tangent) continue;
+    for (int i = 0; i < 8; i++) {
+      int ri = md->route[dofs[i]];
+      if (ri < 0) continue;
+      for (int j = 0; j < 8; j++) {
+        int rj = md->route[dofs[j]];
+        if (rj < 0) continue;
+        int pos = (ri == dofs[i] && rj == dofs[j]) ? md->epos[64 * e + 8 * i + j]
+                                                    : find_pos(md, ri, rj);
+        md->Ax[pos] += Ke[8 * i + j];
+      }
+    }
+  }
+  /* identity rows of the equations that are not live; the prescribed force of a live
+   * force-controlled plane (compressive positive: r_p = sum f_int + F) */
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] != d) {
+      md->rhs[d] = 0;
+      if (tangent) md->Ax[md->diag[d]] = 1;
+    }
+  for (int p = 0; p < 2; p++) {
+    int k = md->ndof + p;
+    if (cell_model_plane_live(md, p)) {
+      md->rhs[k] += md->pl[p].force;
+    } else {
+      md->rhs[k] = 0;
+      if (tangent) {
+        /* a dead plane equation: clear the row and column it might have received and
+         * put 1 on the diagonal */
+        md->Ax[md->diag[k]] = 1;
+      }
+    }
+  }
+  md->n_assembly++;
+  md->t_assembly += cell_clock() - t0;
+  return status;
+}
+
+/* ---- products over the live equations ------------------------------------------------ */
+
+double cell_model_live_dot(const cell_model *md, const double *a, const double *b)
+{
+  double s = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) s += a[d] * b[d];
+  for (int p = 0; p < 2; p++)
+    if (cell_model_plane_live(md, p)) s += a[md->ndof + p] * b[md->ndof + p];
+  return s;
+}
+
+double cell_model_live_dot_du(const cell_model *md, const double *a)
+{
+  double s = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) s += a[d] * md->du[d];
+  for (int p = 0; p < 2; p++)
+    if (cell_model_plane_live(md, p)) s += a[md->ndof + p] * md->dW[p];
+  return s;
+}
+
+void cell_model_live_increment(const cell_model *md, double *dz)
+{
+  for (int d = 0; d < md->ndof; d++) dz[d] = md->ut[d] - md->u[d];
+  for (int p = 0; p < 2; p++) dz[md->ndof + p] = md->pl[p].W - md->W_c[p];
+}

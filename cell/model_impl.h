@@ -1,0 +1,35 @@
+/* model_impl.h -- what the pieces of the discrete cell share and nobody else needs
+ * (private to cell/: model.c, assemble.c, mechanism.c, newton.c, constraint.c). */
+#ifndef CELL_MODEL_IMPL_H
+#define CELL_MODEL_IMPL_H
+
+#include "model.h"
+
+/* Build the fixed pattern (every routing contact can produce) and the value positions of
+ * the element entries (assemble.c). */
+int cell_model_build_pattern(cell_model *md);
+
+/* The plane equation is live when the plane is force controlled and carries a node. */
+int cell_model_plane_live(const cell_model *md, int p);
+
+/* Dot product over the live equations (free dofs and live planes). */
+double cell_model_live_dot(const cell_model *md, const double *a, const double *b);
+
+/* ... of a with the last committed increment (md->du, md->dW). */
+double cell_model_live_dot_du(const cell_model *md, const double *a);
+
+/* The increment of the unknowns from the committed state, z - z_n, into dz[neq]. */
+void cell_model_live_increment(const cell_model *md, double *dz);
+
+/* Nodes left without live elements are held (else the system is singular); their
+ * candidates are untied and blocked (model.c). */
+int cell_model_update_holds(cell_model *md);
+
+/* Half an element's hoop width at the layer's inner edge: the update limit. */
+double cell_model_half_element(const cell_model *md);
+
+/* Is node n an arc node held by nothing but layer elements damaged to D >= Dmin (see
+ * cell_model_fail_crack_tip; mechanism.c)? */
+int cell_model_held_by_damage(const cell_model *md, int n, double Dmin);
+
+#endif

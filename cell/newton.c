@@ -1,0 +1,263 @@
+/* newton.c -- Newton for one increment under a constraint (see newton.h). */
+#include "newton.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "constraint.h"
+#include "cw_err.h"
+#include "model_impl.h"
+
+const char *const cell_newton_reason_names[CELL_NEWTON_NREASON] = {
+    [CELL_NEWTON_CONVERGED] = "converged", [CELL_NEWTON_MAX_IT] = "max_it",
+    [CELL_NEWTON_BLOWUP] = "blowup",       [CELL_NEWTON_NAN] = "nan",
+    [CELL_NEWTON_DOMAIN] = "domain",       [CELL_NEWTON_SINGULAR] = "singular",
+    [CELL_NEWTON_MECHANISM] = "mechanism", [CELL_NEWTON_NO_ROOT] = "no_root",
+    [CELL_NEWTON_NO_DRIVE] = "no_drive",
+};
+
+const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size_t n)
+{
+  switch (r->reason) {
+  case CELL_NEWTON_CONVERGED: snprintf(buf, n, "converged"); break;
+  case CELL_NEWTON_MAX_IT:
+    snprintf(buf, n, "%s at its iteration limit (%d), the residual %.2g times the tolerance",
+             r->on_arc ? "Newton on the arc" : "Newton", r->iterations, r->ratio);
+    break;
+  case CELL_NEWTON_BLOWUP:
+    snprintf(buf, n, "Newton diverged (the residual grew %.2g-fold in %d iterations)", r->ratio,
+             r->iterations);
+    break;
+  case CELL_NEWTON_NAN: snprintf(buf, n, "a non-finite residual"); break;
+  case CELL_NEWTON_DOMAIN: snprintf(buf, n, "inadmissible deformation (J <= 0)"); break;
+  case CELL_NEWTON_SINGULAR:
+  case CELL_NEWTON_NO_DRIVE: snprintf(buf, n, "singular tangent"); break;
+  case CELL_NEWTON_MECHANISM:
+    snprintf(buf, n, "a crack-tip mechanism (node %d, held by damaged elements only, moved "
+             "over %d half elements %d times in a row)", r->node, r->reach, r->hits);
+    break;
+  case CELL_NEWTON_NO_ROOT:
+    snprintf(buf, n, "the arc misses the path (no real root of the arc equation)");
+    break;
+  default: snprintf(buf, n, "?"); break;
+  }
+  return buf;
+}
+
+/* ---- measures of an iterate ----------------------------------------------------------------- */
+
+/* Scale of the nodal forces: the largest internal force, with a floor so that an
+ * unloaded state still has a meaningful tolerance. */
+static double force_scale(const cell_model *md)
+{
+  double f = 0;
+  for (int d = 0; d < md->ndof; d++) f = fmax(f, fabs(md->fint[d]));
+  for (int p = 0; p < 2; p++)
+    if (md->pl[p].control == BC_FORCE) f = fmax(f, fabs(md->pl[p].force));
+  double s = md->sc->sigma_y > 0 ? md->sc->sigma_y : 1e-3 * md->sc->E;
+  double h = md->sc->radius / md->sc->hoop_elements;
+  double area = md->kind == CW_AXISYMMETRIC ? 2 * M_PI * md->sc->radius * h : h;
+  return fmax(f, 1e-3 * s * area);
+}
+
+/* Largest residual over the live equations; the plane equations (a sum over many nodes)
+ * are measured against the plane's reaction. */
+static double residual_norm(cell_model *md, double fscale)
+{
+  double r = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r = fmax(r, fabs(md->rhs[d]) / fscale);
+  for (int p = 0; p < 2; p++)
+    if (cell_model_plane_live(md, p)) {
+      double R = fabs(cell_model_reaction(md, p));
+      r = fmax(r, fabs(md->rhs[md->ndof + p]) / fmax(fscale, R));
+    }
+  return r;
+}
+
+/* 2-norm of the live residual over the force scale: the merit of the line search. */
+static double merit_norm(cell_model *md, double fscale)
+{
+  double r = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r += md->rhs[d] * md->rhs[d];
+  for (int p = 0; p < 2; p++)
+    if (cell_model_plane_live(md, p)) r += md->rhs[md->ndof + p] * md->rhs[md->ndof + p];
+  return sqrt(r) / fscale;
+}
+
+/* ---- the iterate an update starts from, for backtracking --------------------------------- */
+
+typedef struct {
+  double W[2];
+  int live[2];
+} iterate;
+
+static void remember_point(cell_model *md, iterate *it)
+{
+  memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
+  memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
+  for (int p = 0; p < 2; p++) {
+    it->W[p] = md->pl[p].W;
+    it->live[p] = cell_model_plane_live(md, p);
+    memcpy(md->tied_prev[p], md->ct->tied[p], md->m->n_arc);
+  }
+}
+
+/* The remembered iterate plus s times the update (md->dz), its contact set restored. */
+static void step_back(cell_model *md, double s, const iterate *it)
+{
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route_prev[d] == d) md->ut[d] = md->u_prev[d] + s * md->dz[d];
+  for (int p = 0; p < 2; p++) {
+    md->pl[p].W = it->W[p] + (it->live[p] ? s * md->dz[md->ndof + p] : 0);
+    memcpy(md->ct->tied[p], md->tied_prev[p], md->m->n_arc);
+  }
+  cell_model_impose(md);
+}
+
+/* The largest nodal component of the update over the free dofs; a node moved by more than
+ * reach times dlim is counted in res->node/hits (consecutive updates moving the same node
+ * that far: the signature of a mechanism). */
+static double track_update(const cell_model *md, double dlim, int reach, cell_newton_result *res)
+{
+  double dmax = 0;
+  int dm = -1;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d && fabs(md->dz[d]) > dmax) dmax = fabs(md->dz[d]), dm = d;
+  if (dmax > reach * dlim) {
+    const int node = dm / 2;
+    res->hits = node == res->node ? res->hits + 1 : 1;
+    res->node = node;
+  } else {
+    res->hits = 0;
+  }
+  return dmax;
+}
+
+static int finish(cell_newton_result *res, cell_newton_reason why, const cell_newton_opts *o)
+{
+  res->reason = why;
+  res->mech_node = res->hits >= o->mechanism_hits ? res->node : -1;
+  return 0;
+}
+
+/* ---- Newton ------------------------------------------------------------------------------- */
+
+/* Newton on the displacements with an active set: after every update, free nodes that
+ * penetrate are tied (projected onto the plane, so no node ever penetrates); once an
+ * iterate is nearly in equilibrium (relative residual below tol_release), tied nodes of
+ * unilateral planes whose contact force is tensile are released: the contact forces of an
+ * iterate far from equilibrium say little, and acting on them makes the set chatter.  Each
+ * change re-routes the dofs and the system is assembled again.  A node that changes state
+ * max_toggles times within the increment is frozen tied (bc_release): an active set that
+ * would cycle is resolved, not iterated forever.
+ * Backtracking: an update that inverts an element (or, with the merit search, does not
+ * decrease the 2-norm merit of the live residual enough) is halved, up to max_backtracks
+ * times, before the increment is given up; contact activations of the rejected update are
+ * undone with it.  A step that changes the contact set changes the problem: its merit is
+ * not comparable, it is accepted unless it inverts an element.
+ * A mechanism at a crack tip: opts.mechanism_hits consecutive updates have thrown the same
+ * node beyond opts.mechanism_reach half elements, and that node is held only by damaged
+ * layer elements.  Newton stops there: more iterations only crawl along the mechanism. */
+int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newton_opts *o,
+                      cell_newton_result *res)
+{
+  const cell_con_props *pr = cell_con_props_of(c->kind);
+  const double gap_tol = o->tol_disp * md->sc->radius;
+  memset(res, 0, sizeof *res);
+  res->node = res->mech_node = -1;
+  res->on_arc = pr->load_plane;
+  res->reach = o->mechanism_reach;
+  md->dt = c->dt;
+  md->track_upl = md->damage_on; /* the fracture-process increment, for path following */
+  bc_contact_new_increment(md->ct);
+  int cycled = 0;
+  cell_con_work w = {0};
+  cell_newton_reason why;
+  CW_CALL(cell_con_begin(c, md, o, &w, &cycled, &why));
+  if (why != CELL_NEWTON_CONVERGED) return finish(res, why, o);
+
+  double s = 1, merit_prev = 0, r0 = -1;
+  int have_dir = 0, tries = 0, first = 1;
+  iterate from = {{0, 0}, {0, 0}};
+  for (;;) {
+    int rc = cell_model_assemble(md, 1);
+    if (rc < 0) return rc;
+    double fs = 0, rn = INFINITY, merit = INFINITY;
+    if (rc != CELL_ASSEMBLY_DOMAIN) {
+      fs = force_scale(md);
+      rn = residual_norm(md, fs);
+      if (pr->merit_search) merit = merit_norm(md, fs);
+    }
+    if (have_dir && tries < o->max_backtracks &&
+        (rc == CELL_ASSEMBLY_DOMAIN ||
+         (pr->merit_search &&
+          (!isfinite(merit) || merit > (1 - o->armijo * s) * merit_prev)))) {
+      s *= 0.5;
+      tries++;
+      cell_con_back(c, md, &w, s);
+      step_back(md, s, &from);
+      continue;
+    }
+    if (rc == CELL_ASSEMBLY_DOMAIN) return finish(res, CELL_NEWTON_DOMAIN, o);
+    if (!isfinite(rn)) return finish(res, CELL_NEWTON_NAN, o);
+    have_dir = 0;
+    tries = 0;
+    const int test = !(pr->predictor_iterate && first);
+    int released = 0;
+    for (int p = 0; p < 2 && rn <= o->tol_release && test; p++) {
+      if (!md->pl[p].unilateral) continue;
+      bc_contact_forces(md->ct, p, &md->pl[p], md->fint, md->lambda[p]);
+      released += bc_release(md->ct, p, &md->pl[p], md->lambda[p], o->tol_force * fs,
+                             o->max_toggles, &cycled);
+    }
+    if (released) {
+      cell_model_impose(md);
+      if (pr->load_plane && !cell_model_plane_live(md, c->plane))
+        return finish(res, CELL_NEWTON_NO_DRIVE, o);
+      continue;
+    }
+    if (r0 < 0) r0 = rn;
+    if (test && rn <= o->tol_force) return finish(res, CELL_NEWTON_CONVERGED, o);
+    if (res->iterations >= o->max_iterations) {
+      res->ratio = rn / o->tol_force;
+      return finish(res, CELL_NEWTON_MAX_IT, o);
+    }
+    if (pr->blowup_guard && rn > o->blowup * fmax(r0, o->tol_force)) {
+      res->ratio = rn / fmax(r0, o->tol_force);
+      return finish(res, CELL_NEWTON_BLOWUP, o);
+    }
+
+    CW_CALL(cell_con_direction(c, md, o, &w, rn, first, &why));
+    if (why != CELL_NEWTON_CONVERGED) return finish(res, why, o);
+    res->iterations++;
+    md->n_iterations++;
+    /* remember the point, the routing and the contact set the update starts from */
+    remember_point(md, &from);
+    merit_prev = merit;
+    /* an update that moves a node by more than half an element (a node held by nearly
+     * failed elements, a contact front) is shortened to that: the tangent says nothing
+     * reliable that far away */
+    const double dlim = cell_model_half_element(md);
+    const double dmax = track_update(md, dlim, o->mechanism_reach, res);
+    if (md->damage_on && res->hits >= o->mechanism_hits &&
+        cell_model_held_by_damage(md, res->node, o->mechanism_D))
+      return finish(res, CELL_NEWTON_MECHANISM, o);
+    s = pr->step_limit && dmax > dlim ? dlim / dmax : 1;
+    have_dir = 1;
+    cell_con_advance(c, md, &w);
+    for (int d = 0; d < md->ndof; d++)
+      if (md->route[d] == d) md->ut[d] += s * md->dz[d];
+    for (int p = 0; p < 2; p++)
+      if (from.live[p]) md->pl[p].W += s * md->dz[md->ndof + p];
+    cell_model_impose(md);
+    int activated = 0;
+    for (int p = 0; p < 2; p++)
+      activated += bc_activate(md->ct, p, &md->pl[p], md->x, gap_tol, o->max_toggles, &cycled);
+    cell_model_impose(md);
+    if (activated) merit_prev = INFINITY;
+    first = 0;
+  }
+}

@@ -1,0 +1,99 @@
+/* solver_opts.c -- the defaults of every policy constant of the nonlinear solve, in one
+ * place, each with the reason or the measurement behind it (see solver_opts.h).  The
+ * scene's keys (studies/keys.md) are copied; their defaults are the scene table's. */
+#include "solver_opts.h"
+
+cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
+{
+  return (cell_newton_opts){
+      .tol_force = sc->tol_force,
+      .tol_disp = sc->tol_disp,
+      .max_iterations = sc->max_iterations,
+      .max_toggles = 3,
+      .tol_release = 1e-4,
+      .krylov_rtol = 1e-10,
+      .krylov_maxit = sc->krylov_maxit,
+      .max_backtracks = 4,
+      /* Armijo's sufficient decrease, the usual 1e-4 (Dennis & Schnabel A6.3.1) */
+      .armijo = 1e-4,
+      /* a residual 1e8 times its first value does not come back */
+      .blowup = 1e8,
+      /* the linear solve need only be accurate relative to the residual (Eisenstat &
+       * Walker): superlinear convergence, and GMRES on an old factorization stays short */
+      .forcing = 0.1,
+      .forcing_max = 1e-2,
+      /* far enough for the branch each point takes, near enough for a difference */
+      .predictor_delta = 1e-7,
+      /* a layer element at half its damage no longer holds a crack-tip node: the traced
+       * mechanisms (N = 1080) had every element at the node beyond it */
+      .mechanism_D = 0.5,
+      /* the traced mechanism throws its node by 0.1-0.6 R, hundreds of half elements at
+       * N = 1080, again and again; a reach of 1 also stopped slow but converging
+       * iterations at crack tips and failed twice as many elements (N = 1080, RD 0.90,
+       * G = 0.0006: 203 against 113) */
+      .mechanism_hits = 3,
+      .mechanism_reach = 10,
+      /* the last increment scaled by dl / its growth: never more than doubled, never
+       * below a tenth (the growth of a nearly arrested crack is tiny) */
+      .process_ratio_min = 0.1,
+      .process_ratio_max = 2,
+      .process_nudge = 1e-4,
+  };
+}
+
+cell_step_opts cell_step_opts_default(const cell_scene *sc)
+{
+  return (cell_step_opts){
+      .target_iterations = sc->target_iterations,
+      /* probes (damage, a peak ahead) and the path past a peak grow on quicker
+       * convergence only: half the target */
+      .probe_target_div = 2,
+      .shrink_slack = 3,
+      .shrink = 0.6,
+      .growth = sc->step_growth,
+      .cut = sc->step_cut,
+      .min_step = sc->min_step,
+      .max_step = sc->max_step,
+      /* a material point's suggestion shrinks the step by at most 4 */
+      .min_suggestion = 0.25,
+      /* the predictor extrapolates the last increment at most twice its size */
+      .extrap_max = 2,
+      .max_increments = sc->max_increments,
+      /* RD to 1e-6 (absolute), the contact radius to 1e-6 R, force fractions to 1e-6 of the
+       * starting force (SPEC 6) */
+      .landing_tol = 1e-6,
+      .aim_over = 1e-3,
+      .bracket_min = 0.02,
+      .bracket_max = 0.98,
+      /* regula falsi that keeps landing short of the target (a curved or jumping
+       * quantity) halves the bracket instead: at most a few dozen trials per landing */
+      .bracket_shorts = 2,
+      .bracket_tiny = 1e-10,
+      .probe_drop = sc->probe_drop,
+      .probe_max_travel = sc->probe_max_travel,
+      .probe_arclength = sc->probe_arclength,
+      .travel_tol = 1e-12,
+      .arc_first = 1e-4,
+      /* an element fails after a plastic displacement of ln(1/(1 - dmax)) G / sigma_y:
+       * begin with 5 % of that per increment */
+      .process_first = 0.05,
+      /* the Newton iterations limit the arc from above */
+      .arc_min = 1e-4,
+      .arc_max = 1000,
+      .stuck_tol = 1e-14,
+      .max_arc_fallbacks = 3,
+      /* a damaging stage whose step has been cut three times stalls on its softening */
+      .stall_step = 0.125,
+      .max_crack_jumps = 200,
+      /* the jump's viscous damage: time mu = 1, first pseudo-time step mu/8 (the damage
+       * lags, the softening that stalled the rate-independent step is eight times
+       * gentler); a failed step quarters, a successful one doubles */
+      .relax_viscosity = 1,
+      .relax_first = 0.125,
+      .relax_steps = 60,
+      .relax_cut = 4,
+      .relax_min = 1e-6,
+      .relax_growth = 2,
+      .relax_lag = 1e-6,
+  };
+}

@@ -1,0 +1,90 @@
+/* solver_opts.h -- every policy constant of the nonlinear solve as a named field, with its
+ * default in one place (solver_opts.c; PETSc's TSAdaptCreate pattern).  Part of the cell
+ * module.
+ *
+ * cell_newton_opts governs Newton for one increment (newton.h), cell_step_opts the stepper
+ * around it (stage.h: step growth and cut, landings, path following, the stall remedies).
+ * The constants a user tunes are scene keys ([solver], [probe], studies/keys.md) and the
+ * scene table holds their defaults; the others are fixed in solver_opts.c, each with the
+ * measurement or the reason behind it.  A test may change any field.
+ */
+#ifndef CELL_SOLVER_OPTS_H
+#define CELL_SOLVER_OPTS_H
+
+#include "scene.h"
+
+typedef struct {
+  double tol_force, tol_disp; /* scene: convergence on the residual; penetration ignored */
+  int max_iterations;     /* scene: updates before the increment is given up */
+  int max_toggles;        /* scene: changes of one node's contact state per increment */
+  double tol_release;     /* scene: relative residual below which tensile nodes release */
+  double krylov_rtol;     /* scene: GMRES tolerance (and the tightest forcing term) */
+  int krylov_maxit;       /* scene: GMRES iterations before refactorizing (0: always) */
+  int max_backtracks;     /* scene: halvings of an update before the increment is given up */
+  double armijo;          /* sufficient decrease of the merit per unit step */
+  double blowup;          /* the residual grew this much over its first value: diverged */
+  double forcing, forcing_max; /* inexact Newton: linear tolerance forcing * residual,
+                                  at most forcing_max */
+  double predictor_delta; /* tangent predictor: one-sided difference over this much plane
+                             travel (in R) */
+  double mechanism_D;     /* scene: damage above which a layer element holds a crack-tip
+                             node no longer (the mechanism test and the crack-tip remedy) */
+  int mechanism_hits;     /* consecutive far updates of one node that make a mechanism */
+  int mechanism_reach;    /* ... far: beyond this many half elements */
+  double process_ratio_min, process_ratio_max; /* fracture-process predictor: the last
+                                  increment scaled by dl / its growth, clamped to these */
+  double process_nudge;   /* ... without a usable last increment: the plane moves this
+                             much (in R) along the tangent */
+} cell_newton_opts;
+
+/* The options of scene sc (the scene's keys, the fixed defaults for the rest). */
+cell_newton_opts cell_newton_opts_default(const cell_scene *sc);
+
+typedef struct {
+  /* displacement control: step size */
+  int target_iterations;  /* scene: this many Newton iterations or fewer: the step grows */
+  int probe_target_div;   /* probes grow on quicker convergence: target / this */
+  int shrink_slack;       /* more than target + this: the step shrinks ... */
+  double shrink;          /* ... by this factor (also the arc) */
+  double growth;          /* scene: growth factor */
+  double cut;             /* scene: cut factor on a failed increment (also the arc) */
+  double min_step, max_step; /* scene: relative to the stage's step */
+  double min_suggestion;  /* floor of the material points' step suggestion */
+  double extrap_max;      /* the predictor extrapolates the last increment at most this far */
+  int max_increments;     /* scene: per stage */
+  /* displacement control: landing on targets */
+  double landing_tol;     /* RD, a/R, load fractions (SPEC 6) */
+  double aim_over;        /* aim past the target by this fraction of the step */
+  double bracket_min, bracket_max; /* regula falsi inside the bracket, clamped to these */
+  int bracket_shorts;     /* landings short of the target before bisecting */
+  double bracket_tiny;    /* a bracket this short (in R) has collapsed on a jump */
+  /* probes */
+  double probe_drop;      /* scene: end below this fraction of the peak */
+  double probe_max_travel;/* scene: end after this travel (in R) */
+  int probe_arclength;    /* scene: follow the path past the peak by the arc */
+  double travel_tol;      /* relative tolerance of the maximum travel */
+  /* path following (control_arc.c) */
+  double arc_first;       /* a first arc without a last increment, in R */
+  double process_first;   /* a first fracture-process increment: this fraction of the
+                             plastic displacement that fails an element */
+  double arc_min, arc_max;/* bounds of the arc relative to its first value */
+  double stuck_tol;       /* an arc increment moving less than this (relative) is stuck */
+  int max_arc_fallbacks;  /* scene: returns to displacement control at arc stalls */
+  /* stall remedies (remedy.c) */
+  double stall_step;      /* scene: a damaging stage stalls below this fraction of the
+                             stage's step */
+  int max_crack_jumps;    /* scene: crack jumps resolved by relaxation per stage */
+  double relax_viscosity; /* the jump's viscous damage: time mu */
+  double relax_first;     /* first relaxation step, relative to mu */
+  int relax_steps;        /* relaxation increments (successful or not) at most */
+  double relax_cut;       /* a failed relaxation step divides the step by this */
+  double relax_min;       /* ... down to this, relative to mu */
+  double relax_growth;    /* a successful one multiplies it by this */
+  double relax_lag;       /* arrested: the damage lags its rate-independent value by at
+                             most this */
+} cell_step_opts;
+
+/* The options of scene sc (the scene's keys, the fixed defaults for the rest). */
+cell_step_opts cell_step_opts_default(const cell_scene *sc);
+
+#endif
