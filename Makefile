@@ -63,13 +63,13 @@ $(BUILD)/%.o: %.c
 
 $(LIBMAT): $(call obj,$(MAT_SRC))
 	@mkdir -p $(dir $@)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 $(LIBBC): $(call obj,$(BC_SRC))
 	@mkdir -p $(dir $@)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 $(LIBCELL): $(call obj,$(CELL_SRC))
 	@mkdir -p $(dir $@)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 
 $(BIN): $(BUILD)/cell/main.o $(LIBCELL) $(LIBBC) $(LIBMAT)
 	@mkdir -p $(dir $@)

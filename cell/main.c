@@ -1,6 +1,7 @@
 /* main.c -- bin/cellwork: the command line over the cell library.
  *
  *   cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]
+ *                [--monitor]
  *   cellwork mesh SCENE -o CELL.msh [--set ...]
  *   cellwork info OUT.h5 [--json]
  *   cellwork history OUT.h5 STAGE --csv
@@ -29,6 +30,7 @@ static int usage(FILE *f)
   fprintf(f,
           "usage:\n"
           "  cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]\n"
+          "               [--monitor]\n"
           "  cellwork mesh SCENE -o CELL.msh [--set section.key=value ...]\n"
           "  cellwork info OUT.h5 [--json]\n"
           "  cellwork history OUT.h5 STAGE --csv\n"
@@ -46,7 +48,7 @@ static int usage(FILE *f)
 typedef struct {
   const char *scene, *out, *from;
   char **sets;
-  int nsets, quiet;
+  int nsets, quiet, monitor;
 } cli_opts;
 
 static int parse_run_opts(int argc, char **argv, cli_opts *c)
@@ -61,6 +63,7 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
     else if (!strncmp(a, "--set=", 6)) c->sets[c->nsets++] = (char *)a + 6;
     else if (!strcmp(a, "--from") && i + 1 < argc) c->from = argv[++i];
     else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) c->quiet = 1;
+    else if (!strcmp(a, "--monitor")) c->monitor = 1;
     else if (a[0] == '-' && a[1]) {
       fprintf(stderr, "cellwork: unknown option '%s'\n", a);
       return -1;
@@ -89,7 +92,7 @@ static int cmd_run(int argc, char **argv)
     return usage(stderr);
   }
   cell_run_opts o = {.scene_path = c.scene, .nsets = c.nsets, .sets = c.sets, .out = c.out,
-                     .quiet = c.quiet};
+                     .quiet = c.quiet, .monitor = c.monitor};
   char from_file[4096];
   if (c.from) {
     /* FILE.h5:STAGE -- the stage is after the last colon */

@@ -22,6 +22,14 @@ const char *cell_hcol_name(cell_hcol c)
   return names[c];
 }
 
+const char *cell_step_count_name(cell_step_count c)
+{
+  static const char *const names[CELL_COUNT_N] = {"crack_jumps", "crack_tips", "to_arc",
+                                                  "to_displacement"};
+  if ((int)c < 0 || c >= CELL_COUNT_N) return NULL;
+  return names[c];
+}
+
 /* Grow the array p (elements of size `size`) from old_n to new_n elements, zeroing the new
  * part; NULL when out of memory (p is then still valid and owned by the caller). */
 static void *grown(void *p, size_t size, size_t old_n, size_t new_n)

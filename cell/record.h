@@ -38,6 +38,18 @@ typedef enum {
  * "tied_top", "tied_side", "failed", "iterations", "cuts", "wall". */
 const char *cell_hcol_name(cell_hcol c);
 
+/* What the stepper did in a stage, counted (stage attributes of the output file). */
+typedef enum {
+  CELL_COUNT_CRACK_JUMP = 0,   /* crack jumps tried (viscous move and relaxation) */
+  CELL_COUNT_CRACK_TIP,        /* crack-tip elements failed at stalls */
+  CELL_COUNT_TO_ARC,           /* switches to path following (at a stall, past a peak) */
+  CELL_COUNT_TO_DISPLACEMENT,  /* returns to displacement control (at an arc stall, stuck) */
+  CELL_COUNT_N
+} cell_step_count;
+
+/* Their names: "crack_jumps", "crack_tips", "to_arc", "to_displacement". */
+const char *cell_step_count_name(cell_step_count c);
+
 /* The full state at the end of a stage: enough to restart from it exactly. */
 typedef struct {
   int nnode, nelem, ngp;     /* ngp = 4 * nelem */
@@ -65,6 +77,9 @@ typedef struct {
   cell_stage_id id;
   int status;                /* 0 converged, 1 stopped */
   char reason[256];          /* why it ended: "target RD reached", "no convergence ..." */
+  int end;                   /* ... as a cell_stage_reason (stage.h); 0 when unknown (read
+                                from a file that does not say) */
+  int counts[CELL_COUNT_N];  /* what the stepper did */
   int nrow, cap;
   double *rows;              /* [nrow][CELL_H_NCOL] */
   int n_arc;

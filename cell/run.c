@@ -10,6 +10,7 @@
 #include "cell.h"
 #include "cw_err.h"
 #include "model.h"
+#include "stage.h"
 
 /* Interruption without global state: SIGINT and SIGTERM are blocked for the run and
  * polled between increments with sigpending, so the run can finish the increment, write
@@ -35,6 +36,19 @@ static void progress(void *ctx, const cell_stage_record *r, const double *row)
           row[CELL_H_RD], row[CELL_H_A_TOP], (int)row[CELL_H_INCREMENT],
           (int)row[CELL_H_ITERATIONS], row[CELL_H_WALL]);
   (void)r;
+}
+
+/* --monitor: one line per step decision (PETSc's -ts_adapt_monitor), on stdout. */
+static void monitor(void *ctx, const cell_step_event *ev)
+{
+  (void)ctx;
+  printf("%-16s %5d  %-9s", cell_stage_name(ev->stage), ev->inc, cell_event_name(ev->kind));
+  if (ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
+    printf("  %s %.4e R  next %.4e R  %2d iterations", ev->arc ? "arc " : "step", ev->size,
+           ev->next, ev->iterations);
+  if (ev->what) printf("  %s", ev->what);
+  putchar('\n');
+  fflush(stdout);
 }
 
 /* The record of stage id, if the stage ended as intended (a stopped unloading has no
@@ -261,7 +275,10 @@ int cell_run(const cell_run_opts *o)
     }
     nrec++;
     pc.stage = cell_stage_name(d->id);
-    int rc = cell_stage_run(md, d, r, t0, progress, &pc, poll_signals, NULL);
+    const cell_stage_hooks hk = {.t_run0 = t0, .progress = progress, .pctx = &pc,
+                                 .interrupted = poll_signals,
+                                 .monitor = o->monitor ? monitor : NULL};
+    int rc = cell_stage_run(md, d, &hk, r);
     if (pc.tty) fprintf(stderr, "\n");
     if (rc < 0 || cell_output_write_stage(o->out, mesh, r, order++)) {
       exit_status = CELL_EXIT_ERROR;
@@ -289,7 +306,7 @@ int cell_run(const cell_run_opts *o)
     }
     r->nframe = 0;
     if (r->status) {
-      exit_status = strstr(r->reason, "interrupted") ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
+      exit_status = r->end == CELL_REASON_INTERRUPTED ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
       /* a probe that stops leaves the other one its own start (the same ejected state):
        * it still runs; any other stage that stops ends the run */
       if (exit_status == CELL_EXIT_SIGNAL || !cell_stage_is_probe(d->id)) break;

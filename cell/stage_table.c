@@ -89,6 +89,8 @@ int cell_stage_define(const cell_scene *sc, cell_stage_id id, cell_stage_def *d)
   memcpy(&step, (const char *)sc + t->step, sizeof step);
   d->step = step * sc->radius;
   d->end = t->end == CELL_END_RD && sc->contact_radius > 0 ? CELL_END_CONTACT_RADIUS : t->end;
+  d->step_opts = cell_step_opts_default(sc);
+  d->newton_opts = cell_newton_opts_default(sc);
   switch (d->end) {
   case CELL_END_RD:
   case CELL_END_CONTACT_RADIUS:

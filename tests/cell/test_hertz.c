@@ -50,7 +50,7 @@ static void hertz(cw_kind kind, double tol_a, double tol_p)
   assert_int_equal(cell_stage_define(&s, CELL_STAGE_COMPACTION, &d), 0);
   cell_stage_record r;
   assert_int_equal(cell_record_init(&r, CELL_STAGE_COMPACTION, m->n_arc), 0);
-  assert_int_equal(cell_stage_run(md, &d, &r, 0, NULL, NULL, NULL, NULL), 0);
+  assert_int_equal(cell_stage_run(md, &d, NULL, &r), 0);
   assert_int_equal(r.status, 0);
   cell_hertz_cmp c;
   assert_int_equal(cell_hertz_compare(&s, &r, r.nrow - 1, &c), 0);

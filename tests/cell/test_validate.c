@@ -132,7 +132,7 @@ static void run_cell(vrun *r, cw_kind kind, cell_cohesion coh)
     cell_stage_def d;
     assert_int_equal(cell_stage_define(&r->s, ids[i], &d), 0);
     assert_int_equal(cell_record_init(&r->rec[i], ids[i], r->m->n_arc), 0);
-    assert_int_equal(cell_stage_run(r->md, &d, &r->rec[i], 0, NULL, NULL, NULL, NULL), 0);
+    assert_int_equal(cell_stage_run(r->md, &d, NULL, &r->rec[i]), 0);
     if (r->rec[i].status != 0) {
       print_error("%s stopped: %s\n", cell_stage_name(ids[i]), r->rec[i].reason);
       fail();

@@ -1,0 +1,161 @@
+/* control_disp.c -- displacement control of a stage: the travel of the driven plane per
+ * increment, grown on easy convergence and cut on failure, aimed at the next target of the
+ * stage quantity and landed on it inside a bracket (see step_impl.h). */
+#include <math.h>
+
+#include "cw_err.h"
+#include "step_impl.h"
+
+void cell_disp_start(cell_disp_ctl *dc, const cell_stepper *S)
+{
+  const cell_step_opts *o = S->so;
+  dc->h0 = S->def->step;
+  dc->hmin = o->min_step * dc->h0;
+  dc->hmax = o->max_step * dc->h0;
+  dc->h = dc->h0;
+  dc->have_hi = dc->short_count = 0;
+  dc->W_hi = dc->phi_hi = 0;
+  dc->phi_c = dc->phi_prev = cell_stepper_quantity(S);
+  dc->dW_prev = dc->dW_last = 0;
+}
+
+/* The travel of this increment: the step, up to the probe's maximum travel; in a landing
+ * stage aimed at the target, or inside the bracket of a known overshoot. */
+static double choose_step(const cell_disp_ctl *dc, const cell_stepper *S, double Wc)
+{
+  const cell_step_opts *o = S->so;
+  double step = dc->h;
+  if (S->def->end == CELL_END_PROBE) {
+    double left = o->probe_max_travel * S->R - S->travel;
+    if (step > left) step = left;
+    return step;
+  }
+  const double tgt = S->def->targets[S->target];
+  if (dc->have_hi) {
+    /* regula falsi inside the bracket [committed, hi] (Illinois on a repeated side),
+     * bisection when the overshoot carries no usable value */
+    double span = fabs(dc->W_hi - Wc);
+    double frac = 0.5;
+    if (dc->phi_hi > dc->phi_c && isfinite(dc->phi_hi))
+      frac = (tgt - dc->phi_c) / (dc->phi_hi - dc->phi_c);
+    if (!(frac > o->bracket_min)) frac = o->bracket_min;
+    if (frac > o->bracket_max) frac = o->bracket_max;
+    /* regula falsi that keeps landing short of the target halves the bracket instead */
+    if (dc->short_count >= o->bracket_shorts) frac = 0.5;
+    step = frac * span;
+  } else if (dc->dW_prev > 0 && dc->phi_c > dc->phi_prev) {
+    /* aim: extrapolate the quantity linearly from the last step to the target */
+    double aim = (tgt - dc->phi_c) / ((dc->phi_c - dc->phi_prev) / dc->dW_prev);
+    if (aim > 0 && aim < step) step = aim * (1 + o->aim_over);
+  }
+  return step;
+}
+
+int cell_disp_trial(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
+{
+  cell_model *md = S->md;
+  t->Wc = md->W_c[S->p];
+  t->step = choose_step(dc, S, t->Wc);
+  /* extrapolate the last accepted increment to this step's size */
+  double extrap = dc->dW_last > 0 ? t->step / dc->dW_last : 0;
+  if (extrap > S->so->extrap_max) extrap = S->so->extrap_max;
+  cell_constraint c = {.kind = CELL_CON_POSITION, .dt = t->step / S->R,
+                       .W_target = {md->W_c[0], md->W_c[1]}, .extrap = extrap};
+  c.W_target[S->p] = t->Wc + S->def->dir * t->step;
+  return cell_newton_solve(md, &c, S->no, &t->nr);
+}
+
+cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
+{
+  cell_model *md = S->md;
+  const cell_stage_def *def = S->def;
+  const double phi = t->phi = cell_stepper_quantity(S);
+  if (def->end == CELL_END_PROBE) return CELL_VERDICT_ACCEPT;
+  const double tgt = def->targets[S->target], tol = S->so->landing_tol;
+  int lost = 0;
+  if (def->end == CELL_END_ZERO_FORCE) {
+    int nt;
+    cell_model_contact_length(md, S->p, &nt);
+    lost = nt == 0; /* past the contact loss: the force is exactly 0 there */
+  }
+  const int bracket_tiny = dc->have_hi && fabs(dc->W_hi - t->Wc) <= S->so->bracket_tiny * S->R;
+  if ((phi > tgt + tol || lost) && !bracket_tiny) {
+    /* overshoot: keep it as the bracket's far end and retry from the committed state */
+    dc->W_hi = t->Wc + def->dir * t->step;
+    dc->phi_hi = lost ? NAN : phi;
+    dc->have_hi = 1;
+    dc->short_count = 0;
+    cell_model_revert(md);
+    cell_stepper_event(S, CELL_EVENT_OVERSHOOT, 0, t->step, t->nr.iterations, NULL);
+    return CELL_VERDICT_RETRY;
+  }
+  if (dc->have_hi) dc->short_count++; /* accepted inside the bracket, short of the target */
+  const int met = fabs(phi - tgt) <= tol || lost;
+  /* the bracket collapsed on a jump of the quantity (an element failing, a contact lost):
+   * the target is crossed there, but not met to its tolerance; say so */
+  if (bracket_tiny && !met) S->jumped = fabs(phi - tgt);
+  return met || bracket_tiny ? CELL_VERDICT_LANDED : CELL_VERDICT_ACCEPT;
+}
+
+int cell_disp_accepted(cell_disp_ctl *dc, cell_stepper *S, const cell_trial *t, cell_verdict v)
+{
+  dc->phi_prev = dc->phi_c;
+  dc->phi_c = t->phi;
+  dc->dW_prev = dc->dW_last = t->step;
+  if (v == CELL_VERDICT_LANDED) {
+    dc->have_hi = 0;
+    if (cell_end_targets(S, t->phi)) return 0;
+    dc->dW_prev = 0; /* do not aim across a landing */
+  }
+  if (S->def->end == CELL_END_PROBE) {
+    if (cell_end_probe(S, CELL_PROBE_AFTER_DISP)) return 0;
+    const double T = cell_stepper_tension(S);
+    /* past the peak the force falls; what follows (a crack running along the contact)
+     * may snap back, which only the arc can follow */
+    if (S->peak > 0 && T < S->Tprev && S->so->probe_arclength && !S->ac.fallbacks) {
+      S->Tprev = T;
+      CW_CALL(cell_arc_start(&S->ac, S));
+      cell_stepper_event(S, CELL_EVENT_REMEDY, 0, 0, 0, "arc-past-peak");
+      return 0;
+    }
+    S->Tprev = T;
+  }
+  cell_disp_adapt(dc, S, t->nr.iterations);
+  return 0;
+}
+
+void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
+{
+  const cell_step_opts *o = S->so;
+  /* probes (damage, a peak ahead) grow on quicker convergence only */
+  const int tgt_it = S->def->end == CELL_END_PROBE ? o->target_iterations / o->probe_target_div
+                                                   : o->target_iterations;
+  if (iters <= tgt_it && !S->inc_cuts_last) dc->h = fmin(dc->h * o->growth, dc->hmax);
+  else if (iters > tgt_it + o->shrink_slack) dc->h *= o->shrink;
+  /* the material points' suggestion (a plastic strain or damage increment too large) */
+  const double sf = S->md->step_factor;
+  if (sf < 1) dc->h *= fmax(sf, o->min_suggestion);
+  if (dc->h < dc->hmin) dc->h = dc->hmin;
+}
+
+void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step)
+{
+  dc->h = fmin(dc->h, step) * S->so->cut;
+  /* a failed trial says nothing about the target: forget the bracket and approach again
+   * with the smaller step */
+  dc->have_hi = 0;
+}
+
+void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
+{
+  /* on from the new state (a crack jump or a failed element) with the stage's step; no
+   * aiming across it */
+  dc->h = dc->h0;
+  dc->phi_prev = dc->phi_c = cell_stepper_quantity(S);
+  dc->dW_prev = dc->dW_last = 0;
+}
+
+int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S)
+{
+  return dc->h < dc->h0 * S->so->stall_step;
+}
