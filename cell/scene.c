@@ -91,6 +91,7 @@ enum {
   K_INIT, K_LENGTH, K_SCOPE, K_DMAX, K_VISC,
   K_TOL_FORCE, K_TOL_DISP, K_MAX_IT, K_TARGET_IT, K_GROWTH, K_CUT, K_MIN_STEP, K_MAX_STEP,
   K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_DEQPS, K_STEP_DD,
+  K_TOGGLES, K_RELEASE, K_KRYLOV_RTOL, K_BACKTRACKS, K_STALL, K_JUMPS, K_FALLBACKS, K_TIP_D,
   K_STAGES, K_FRAMES,
   NKEY
 };
@@ -246,6 +247,30 @@ static const scene_key keys[NKEY] = {
   [K_STEP_DD] = {KD("solver", "step_dD"), .def = "0.2", GE(0), AT(step_dD),
                  .doc = "shrink the next step when a point's damage grows by more than this "
                         "in one increment (0 = off)"},
+  [K_TOGGLES] = {KI("solver", "max_toggles"), .def = "3", GE(1), AT(max_toggles),
+                 .doc = "changes of one node's contact state in an increment before it is frozen "
+                        "tied (an active set that would cycle)"},
+  [K_RELEASE] = {KD("solver", "tol_release"), .def = "1e-4", GT(0), AT(tol_release),
+                 .doc = "relative residual below which tied nodes with a tensile contact force "
+                        "are released (unilateral contact)"},
+  [K_KRYLOV_RTOL] = {KD("solver", "krylov_rtol"), .def = "1e-10", OPEN(0, 1), AT(krylov_rtol),
+                     .doc = "GMRES tolerance on an earlier factorization, and the tightest "
+                            "forcing term of the inexact Newton"},
+  [K_BACKTRACKS] = {KI("solver", "max_backtracks"), .def = "4", GE(0), AT(max_backtracks),
+                    .doc = "halvings of a Newton update (an inverted element, no decrease of "
+                           "the residual) before the increment is given up"},
+  [K_STALL] = {KD("solver", "stall_step"), .def = "0.125", OPEN(0, 1), AT(stall_step),
+               .doc = "a damaging stage whose step is cut below this fraction of its step has "
+                      "stalled: its remedies start (crack jump, crack-tip failure, the arc)"},
+  [K_JUMPS] = {KI("solver", "crack_jumps"), .def = "200", GE(0), AT(crack_jumps),
+               .doc = "crack jumps resolved by relaxation per stage; then a stall at a "
+                      "recognized mechanism fails its crack-tip element at once"},
+  [K_FALLBACKS] = {KI("solver", "arc_fallbacks"), .def = "3", GE(0), AT(arc_fallbacks),
+                   .doc = "returns from the arc to displacement control per stage before a "
+                          "stalled arc fails a crack-tip element"},
+  [K_TIP_D] = {KD("solver", "tip_damage"), .def = "0.5", OPEN(0, 1), AT(tip_damage),
+               .doc = "damage from which a layer element no longer holds a crack-tip node "
+                      "(Newton's mechanism test and the crack-tip remedy)"},
 
   /* [run] */
   [K_STAGES] = {.section = "run", .key = "stages", .type = T_STAGES,

@@ -80,6 +80,14 @@ typedef struct {
   int krylov_maxit;       /* GMRES iterations on the last factorization before refactoring */
   double step_deqps;      /* step suggestion: plastic strain increment limit, 0 = off */
   double step_dD;         /* step suggestion: damage increment limit, 0 = off */
+  int max_toggles;        /* contact state changes of a node per increment */
+  double tol_release;     /* relative residual below which tensile nodes release */
+  double krylov_rtol;     /* GMRES tolerance */
+  int max_backtracks;     /* halvings of a Newton update */
+  double stall_step;      /* a damaging stage stalls below this fraction of its step */
+  int crack_jumps;        /* crack jumps per stage */
+  int arc_fallbacks;      /* returns from the arc to displacement control per stage */
+  double tip_damage;      /* a layer element at this damage no longer holds a crack tip */
 
   /* [run] */
   int n_stages;

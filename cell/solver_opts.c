@@ -9,11 +9,11 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
       .tol_force = sc->tol_force,
       .tol_disp = sc->tol_disp,
       .max_iterations = sc->max_iterations,
-      .max_toggles = 3,
-      .tol_release = 1e-4,
-      .krylov_rtol = 1e-10,
+      .max_toggles = sc->max_toggles,
+      .tol_release = sc->tol_release,
+      .krylov_rtol = sc->krylov_rtol,
       .krylov_maxit = sc->krylov_maxit,
-      .max_backtracks = 4,
+      .max_backtracks = sc->max_backtracks,
       /* Armijo's sufficient decrease, the usual 1e-4 (Dennis & Schnabel A6.3.1) */
       .armijo = 1e-4,
       /* a residual 1e8 times its first value does not come back */
@@ -24,9 +24,7 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
       .forcing_max = 1e-2,
       /* far enough for the branch each point takes, near enough for a difference */
       .predictor_delta = 1e-7,
-      /* a layer element at half its damage no longer holds a crack-tip node: the traced
-       * mechanisms (N = 1080) had every element at the node beyond it */
-      .mechanism_D = 0.5,
+      .mechanism_D = sc->tip_damage,
       /* the traced mechanism throws its node by 0.1-0.6 R, hundreds of half elements at
        * N = 1080, again and again; a reach of 1 also stopped slow but converging
        * iterations at crack tips and failed twice as many elements (N = 1080, RD 0.90,
@@ -81,10 +79,9 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .arc_min = 1e-4,
       .arc_max = 1000,
       .stuck_tol = 1e-14,
-      .max_arc_fallbacks = 3,
-      /* a damaging stage whose step has been cut three times stalls on its softening */
-      .stall_step = 0.125,
-      .max_crack_jumps = 200,
+      .max_arc_fallbacks = sc->arc_fallbacks,
+      .stall_step = sc->stall_step,
+      .max_crack_jumps = sc->crack_jumps,
       /* the jump's viscous damage: time mu = 1, first pseudo-time step mu/8 (the damage
        * lags, the softening that stalled the rate-independent step is eight times
        * gentler); a failed step quarters, a successful one doubles */

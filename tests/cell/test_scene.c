@@ -284,6 +284,14 @@ static void test_defaults(void **state)
   EXPECT_I(krylov_maxit, 30);
   EXPECT_D(step_deqps, 0);
   EXPECT_D(step_dD, 0.2);
+  EXPECT_I(max_toggles, 3);
+  EXPECT_D(tol_release, 1e-4);
+  EXPECT_D(krylov_rtol, 1e-10);
+  EXPECT_I(max_backtracks, 4);
+  EXPECT_D(stall_step, 0.125);
+  EXPECT_I(crack_jumps, 200);
+  EXPECT_I(arc_fallbacks, 3);
+  EXPECT_D(tip_damage, 0.5);
   EXPECT_I(n_stages, 5);
   for (int i = 0; i < CELL_STAGE_COUNT; i++) EXPECT_I(stages[i], i);
   EXPECT_I(frames_every, 0);
