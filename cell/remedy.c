@@ -30,7 +30,7 @@
 #include "step_impl.h"
 
 typedef struct {
-  const char *name;                                          /* for --monitor */
+  const char *name, *pass;  /* for --monitor: when it acted, when it passed on (or NULL) */
   int (*when)(const cell_stepper *S, const cell_trial *t);   /* a pure predicate */
   int (*apply)(cell_stepper *S, const cell_trial *t, int *acted); /* < 0: an error */
 } cell_remedy;
@@ -42,7 +42,8 @@ static int ladder(const cell_remedy *L, int n, cell_stepper *S, const cell_trial
   for (int i = 0; i < n && !*acted && !S->end.reason; i++)
     if (L[i].when(S, t)) {
       CW_CALL(L[i].apply(S, t, acted));
-      if (*acted) cell_stepper_event(S, CELL_EVENT_REMEDY, S->ac.on, 0, 0, L[i].name);
+      const char *what = *acted ? L[i].name : L[i].pass;
+      if (what) cell_stepper_event(S, CELL_EVENT_REMEDY, S->ac.on, 0, 0, what);
     }
   return 0;
 }
@@ -195,9 +196,9 @@ static int apply_to_arc(cell_stepper *S, const cell_trial *t, int *acted)
 }
 
 static const cell_remedy DISP_LADDER[] = {
-    {"crack-tip", when_tip_spent, apply_tip_spent},
-    {"crack-jump", when_jump, apply_jump},
-    {"to-arc", when_to_arc, apply_to_arc},
+    {"crack-tip", "crack-tip: no element held by damage only", when_tip_spent, apply_tip_spent},
+    {"crack-jump", "crack-jump: no arrest, no crack-tip element", when_jump, apply_jump},
+    {"to-arc", "to-arc: cannot", when_to_arc, apply_to_arc},
 };
 
 int cell_remedy_disp(cell_stepper *S, const cell_trial *t)
@@ -252,8 +253,9 @@ static int apply_back(cell_stepper *S, const cell_trial *t, int *acted)
 }
 
 static const cell_remedy ARC_LADDER[] = {
-    {"crack-tip", when_tip_fallbacks, apply_tip_fallbacks},
-    {"to-displacement", when_back, apply_back},
+    /* passes on in any case (the fallbacks start again after a failed element) */
+    {"crack-tip", NULL, when_tip_fallbacks, apply_tip_fallbacks},
+    {"to-displacement", "to-displacement: cannot", when_back, apply_back},
 };
 
 int cell_remedy_arc(cell_stepper *S, const cell_trial *t)

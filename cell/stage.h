@@ -98,7 +98,8 @@ typedef enum {
   CELL_EVENT_LANDED,    /* ... and a target met */
   CELL_EVENT_OVERSHOOT, /* a converged trial past the target: the bracket narrows */
   CELL_EVENT_CUT,       /* a failed trial: the step (arc) is cut */
-  CELL_EVENT_REMEDY,    /* a stall remedy acted */
+  CELL_EVENT_REMEDY,    /* a stall remedy, or a switch of control (its name in what) */
+  CELL_EVENT_RELAX,     /* a relaxation increment of a crack jump (accepted) */
   CELL_EVENT_END        /* the stage ends */
 } cell_event_kind;
 
@@ -114,7 +115,7 @@ typedef struct {
                               reason */
 } cell_step_event;
 
-/* "accept", "landed", "overshoot", "cut", "remedy", "end". */
+/* "accept", "landed", "overshoot", "cut", "remedy", "relax", "end". */
 const char *cell_event_name(cell_event_kind k);
 
 typedef void (*cell_progress_fn)(void *ctx, const cell_stage_record *r, const double *row);

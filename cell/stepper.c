@@ -36,6 +36,7 @@ const char *cell_event_name(cell_event_kind k)
                                        [CELL_EVENT_OVERSHOOT] = "overshoot",
                                        [CELL_EVENT_CUT] = "cut",
                                        [CELL_EVENT_REMEDY] = "remedy",
+                                       [CELL_EVENT_RELAX] = "relax",
                                        [CELL_EVENT_END] = "end"};
   return (int)k >= 0 && k <= CELL_EVENT_END ? names[k] : "?";
 }
@@ -89,6 +90,7 @@ static int record(cell_stepper *S, int iters, int cuts, int committed)
 
 int cell_stepper_accept(cell_stepper *S, double travel, double dt, int iters, int cuts)
 {
+  if (dt == 0) cell_stepper_event(S, CELL_EVENT_RELAX, 0, travel, iters, NULL);
   CW_CALL(cell_model_commit(S->md, dt));
   S->travel += travel;
   S->inc++;

@@ -1,0 +1,322 @@
+/* test_stage.c -- the stage table, the definition of a stage from a scene, the texts of
+ * the stage reasons and of Newton's diagnoses (byte for byte the texts the stage driver
+ * wrote before issue 11, which studies and scripts may read), and the stepper's account
+ * of itself: the --monitor events against the stage's own counters. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+/* gmsh 4.8.4 leaks a few kB in its quad recombination once per mesh (not ours). */
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void) { return "leak:recombineIntoQuads\n"; }
+
+#include "cw_err.h"
+#include "model.h"
+#include "stage.h"
+
+/* Every stage has a row; names round-trip; the ranks order a life; a stage that drives the
+ * side plane needs it; the probes share the last rank; out of range is refused. */
+static void test_table(void **state)
+{
+  (void)state;
+  int last_rank = -1;
+  for (int i = 0; i < CELL_STAGE_COUNT; i++) {
+    const cell_stage_info *t = cell_stage_info_of((cell_stage_id)i);
+    assert_non_null(t);
+    cell_stage_id id;
+    assert_int_equal(cell_stage_by_name(t->name, &id), 0);
+    assert_int_equal(id, i);
+    assert_string_equal(cell_stage_name(id), t->name);
+    assert_true(t->rank >= last_rank);
+    last_rank = t->rank;
+    if (t->driven == BC_SIDE) assert_true(t->side_wall);
+    assert_int_equal(cell_stage_is_probe(id), t->probe);
+    if (t->probe) assert_int_equal(t->rank, cell_stage_rank(CELL_STAGE_PROBE_NORMAL));
+  }
+  assert_string_equal(cell_stage_name(CELL_STAGE_COMPACTION), "compaction");
+  assert_string_equal(cell_stage_name(CELL_STAGE_PROBE_TRANSVERSE), "probe-transverse");
+  assert_null(cell_stage_info_of(CELL_STAGE_COUNT));
+  assert_string_equal(cell_stage_name(CELL_STAGE_COUNT), "?");
+  cell_stage_id id;
+  assert_int_equal(cell_stage_by_name("probe", &id), -1);
+}
+
+/* A stage of a scene: the controls of SPEC section 6, the targets, and the solver options
+ * the scene sets. */
+static void test_define(void **state)
+{
+  (void)state;
+  cell_scene s;
+  cell_scene_defaults(&s);
+  s.n_unload_at = 2;
+  s.unload_at[0] = 0.75;
+  s.unload_at[1] = 0.5;
+  s.crack_jumps = 7;
+  s.arc_fallbacks = 2;
+  s.stall_step = 0.3;
+  s.tip_damage = 0.7;
+  s.max_toggles = 5;
+  s.krylov_rtol = 1e-9;
+  cell_stage_def d;
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_COMPACTION, &d), 0);
+  assert_int_equal(d.driven, BC_TOP);
+  assert_true(d.dir == -1 && d.unilateral == 1 && d.damage == 0);
+  assert_int_equal(d.control[BC_TOP], BC_POSITION);
+  assert_int_equal(d.control[BC_SIDE], BC_POSITION);
+  assert_int_equal(d.end, CELL_END_RD);
+  assert_true(d.n_targets == 1 && d.targets[0] == s.rd);
+  assert_true(d.step == s.compaction_step * s.radius);
+  assert_int_equal(d.step_opts.max_crack_jumps, 7);
+  assert_int_equal(d.step_opts.max_arc_fallbacks, 2);
+  assert_true(d.step_opts.stall_step == 0.3);
+  assert_true(d.newton_opts.mechanism_D == 0.7);
+  assert_int_equal(d.newton_opts.max_toggles, 5);
+  assert_true(d.newton_opts.krylov_rtol == 1e-9);
+  assert_int_equal(d.step_opts.target_iterations, s.target_iterations);
+
+  /* unloading lands on 1 - F/F_start = 0.25, 0.5, then 1; decohesion on (partial) */
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_UNLOADING, &d), 0);
+  assert_true(d.dir == 1 && d.damage == 1 && d.unilateral == 0);
+  assert_int_equal(d.end, CELL_END_ZERO_FORCE);
+  assert_true(d.n_targets == 3 && d.targets[0] == 0.25 && d.targets[1] == 0.5 &&
+              d.targets[2] == 1);
+
+  /* ejection: the side plane out, the top force-free; the probe across likewise */
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_EJECTION, &d), 0);
+  assert_int_equal(d.driven, BC_SIDE);
+  assert_int_equal(d.control[BC_TOP], BC_FORCE);
+  assert_true(d.n_targets == 1 && d.targets[0] == 1);
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_PROBE_TRANSVERSE, &d), 0);
+  assert_int_equal(d.control[BC_TOP], BC_FORCE);
+  assert_int_equal(d.end, CELL_END_PROBE);
+
+  /* cohesionless: unilateral contact and no damage in every stage */
+  s.cohesion = CELL_COHESIONLESS;
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_PROBE_NORMAL, &d), 0);
+  assert_true(d.unilateral == 1 && d.damage == 0);
+  assert_int_equal(d.control[BC_SIDE], BC_FORCE);
+
+  /* no side wall: the probe along runs with the side absent, the side-driven stages
+   * cannot run; the contact-radius target replaces the density */
+  s.side_wall = 0;
+  s.contact_radius = 0.3;
+  s.rd = 0;
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_PROBE_NORMAL, &d), 0);
+  assert_int_equal(d.control[BC_SIDE], BC_ABSENT);
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_COMPACTION, &d), 0);
+  assert_int_equal(d.control[BC_SIDE], BC_ABSENT);
+  assert_int_equal(d.end, CELL_END_CONTACT_RADIUS);
+  assert_true(d.targets[d.n_targets - 1] == 0.3);
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_EJECTION, &d), CW_ERR_INPUT);
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_PROBE_TRANSVERSE, &d), CW_ERR_INPUT);
+}
+
+static void expect_text(const cell_stage_end *e, const char *want)
+{
+  char buf[256];
+  cell_stage_end_text(e, buf, sizeof buf);
+  if (strcmp(buf, want)) {
+    print_error("reason %d (%s):\n  got  \"%s\"\n  want \"%s\"\n", (int)e->reason,
+                cell_stage_reason_name(e->reason), buf, want);
+    fail();
+  }
+}
+
+/* The texts, written here as the stage driver at 76ef5f9 wrote them. */
+static void test_reason_texts(void **state)
+{
+  (void)state;
+  cell_newton_result mi = {.reason = CELL_NEWTON_MAX_IT, .iterations = 25, .ratio = 3.14159};
+  cell_stage_end e = {.reason = CELL_REASON_TARGET_RD};
+  expect_text(&e, "target relative density reached");
+  e.missed = 1.234e-4;
+  expect_text(&e, "target relative density reached (across a jump: the target is bracketed "
+                  "to 1e-10 R but missed by 0.000123)");
+  e = (cell_stage_end){.reason = CELL_REASON_TARGET_CONTACT};
+  expect_text(&e, "target contact radius reached");
+  e.reason = CELL_REASON_ZERO_FORCE;
+  expect_text(&e, "reaction of the driven plane reached zero");
+  e.reason = CELL_REASON_ZERO_FORCE_ARC;
+  expect_text(&e, "reaction of the driven plane reached zero (past a snap by arc length)");
+  e = (cell_stage_end){.reason = CELL_REASON_ZERO_FORCE_JUMP, .x = 0.040123};
+  expect_text(&e, "reaction of the driven plane reached zero in a crack jump (passed by 0.0401)");
+  e = (cell_stage_end){.reason = CELL_REASON_NO_LOAD};
+  expect_text(&e, "the driven plane carried no load at the start");
+  e.reason = CELL_REASON_ALREADY_MET;
+  expect_text(&e, "target already reached at the start");
+  e = (cell_stage_end){.reason = CELL_REASON_PROBE_DROP, .x = 0.2};
+  expect_text(&e, "force dropped below 0.2 of the peak");
+  e.reason = CELL_REASON_PROBE_DROP_JUMP;
+  expect_text(&e, "force dropped below 0.2 of the peak (in a crack jump)");
+  e = (cell_stage_end){.reason = CELL_REASON_PROBE_TRAVEL, .x = 0.1};
+  expect_text(&e, "maximum probe travel (0.1 R) reached");
+  e = (cell_stage_end){.reason = CELL_REASON_CONTACT_LOST};
+  expect_text(&e, "contact with the driven plane lost");
+  e = (cell_stage_end){.reason = CELL_REASON_INTERRUPTED, .n = 17};
+  expect_text(&e, "interrupted (signal) after increment 17");
+  e = (cell_stage_end){.reason = CELL_REASON_MAX_INCREMENTS, .n = 5000};
+  expect_text(&e, "maximum number of increments (5000) reached");
+  e = (cell_stage_end){.reason = CELL_REASON_MIN_STEP, .n = 12, .x = 1e-4, .diag = mi};
+  expect_text(&e, "no convergence at the minimum step (0.0001 R) after increment 12: Newton at "
+                  "its iteration limit (25), the residual 3.1 times the tolerance");
+  mi.on_arc = 1;
+  e = (cell_stage_end){.reason = CELL_REASON_MIN_ARC, .n = 0, .diag = mi};
+  expect_text(&e, "arc length: no convergence at the minimum arc length after increment 0: "
+                  "Newton on the arc at its iteration limit (25), the residual 3.1 times the "
+                  "tolerance");
+  e = (cell_stage_end){.reason = CELL_REASON_ARC_LANDING, .n = 3, .x = 0.123456789,
+                       .diag = {.reason = CELL_NEWTON_DOMAIN}};
+  expect_text(&e, "arc length: cannot land on the force 0.123457 after increment 3: "
+                  "inadmissible deformation (J <= 0)");
+  e = (cell_stage_end){.reason = CELL_REASON_ARC_STUCK, .n = 823};
+  expect_text(&e, "arc length stuck after increment 823");
+  /* the crack-tip account, one and several */
+  e = (cell_stage_end){.reason = CELL_REASON_PROBE_DROP, .x = 0.001, .tips = 1,
+                       .tips_lost = 0.01662};
+  expect_text(&e, "force dropped below 0.001 of the peak; 1 crack-tip element failed at stalls "
+                  "(sum of 1 - D: 0.0166)");
+  e = (cell_stage_end){.reason = CELL_REASON_ZERO_FORCE, .missed = 0.000189, .tips = 2,
+                       .tips_lost = 0.5};
+  expect_text(&e, "reaction of the driven plane reached zero (across a jump: the target is "
+                  "bracketed to 1e-10 R but missed by 0.000189); 2 crack-tip elements failed at "
+                  "stalls (sum of 1 - D: 0.5)");
+  /* stopped or not */
+  for (int r = CELL_REASON_TARGET_RD; r <= CELL_REASON_CONTACT_LOST; r++)
+    assert_false(cell_stage_reason_stopped((cell_stage_reason)r));
+  for (int r = CELL_REASON_INTERRUPTED; r < CELL_REASON_COUNT; r++)
+    assert_true(cell_stage_reason_stopped((cell_stage_reason)r));
+  /* every reason has its own short name */
+  for (int r = 0; r < CELL_REASON_COUNT; r++)
+    for (int q = 0; q < r; q++)
+      assert_true(strcmp(cell_stage_reason_name((cell_stage_reason)r),
+                         cell_stage_reason_name((cell_stage_reason)q)) != 0);
+}
+
+static void expect_diag(const cell_newton_result *r, const char *want)
+{
+  char buf[160];
+  cell_newton_result_text(r, buf, sizeof buf);
+  if (strcmp(buf, want)) {
+    print_error("Newton reason %s:\n  got  \"%s\"\n  want \"%s\"\n",
+                cell_newton_reason_names[r->reason], buf, want);
+    fail();
+  }
+}
+
+static void test_newton_texts(void **state)
+{
+  (void)state;
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_CONVERGED}, "converged");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_MAX_IT, .iterations = 2, .ratio = 1.4e4},
+              "Newton at its iteration limit (2), the residual 1.4e+04 times the tolerance");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_BLOWUP, .iterations = 9, .ratio = 2.5e8},
+              "Newton diverged (the residual grew 2.5e+08-fold in 9 iterations)");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_NAN}, "a non-finite residual");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_DOMAIN},
+              "inadmissible deformation (J <= 0)");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_SINGULAR}, "singular tangent");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_NO_DRIVE}, "singular tangent");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_MECHANISM, .node = 61, .hits = 3,
+                                    .reach = 10},
+              "a crack-tip mechanism (node 61, held by damaged elements only, moved over 10 "
+              "half elements 3 times in a row)");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_NO_ROOT},
+              "the arc misses the path (no real root of the arc equation)");
+}
+
+/* ---- the stepper's account of itself ----------------------------------------------------- */
+
+typedef struct {
+  int accept, relax, cut, overshoot, end, jump_events, tip_events, to_arc, to_disp, other;
+} tally;
+
+static void count_event(void *ctx, const cell_step_event *ev)
+{
+  tally *t = ctx;
+  switch (ev->kind) {
+  case CELL_EVENT_ACCEPT:
+  case CELL_EVENT_LANDED: t->accept++; break;
+  case CELL_EVENT_RELAX: t->relax++; break;
+  case CELL_EVENT_CUT: t->cut++; break;
+  case CELL_EVENT_OVERSHOOT: t->overshoot++; break;
+  case CELL_EVENT_END: t->end++; break;
+  case CELL_EVENT_REMEDY:
+    if (!strncmp(ev->what, "crack-jump", 10)) t->jump_events++;
+    else if (!strcmp(ev->what, "crack-tip")) t->tip_events++;
+    else if (!strcmp(ev->what, "to-arc") || !strcmp(ev->what, "arc-past-peak")) t->to_arc++;
+    else if (!strcmp(ev->what, "to-displacement") || !strcmp(ev->what, "arc-stuck"))
+      t->to_disp++;
+    else t->other++;
+    break;
+  default: t->other++; break;
+  }
+}
+
+/* A life at N = 24 with G = 0.002 that reaches crack jumps, the arc past the probe's peak,
+ * its return to displacement control and a crack-tip failure: every increment, cut and
+ * switch the stage counts is one monitor event, and one END per stage. */
+static void test_monitor_account(void **state)
+{
+  (void)state;
+  cell_scene s;
+  cell_scene_defaults(&s);
+  s.hoop_elements = 24;
+  s.G_over = 0.002;
+  s.probe_drop = 0.001;
+  cell_mesh *m;
+  cell_model *md;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  const cell_stage_id ids[] = {CELL_STAGE_COMPACTION, CELL_STAGE_UNLOADING, CELL_STAGE_EJECTION,
+                               CELL_STAGE_PROBE_NORMAL};
+  int total[CELL_COUNT_N] = {0};
+  for (size_t i = 0; i < sizeof ids / sizeof ids[0]; i++) {
+    cell_stage_def d;
+    assert_int_equal(cell_stage_define(&s, ids[i], &d), 0);
+    cell_stage_record r;
+    assert_int_equal(cell_record_init(&r, ids[i], m->n_arc), 0);
+    tally t = {0};
+    const cell_stage_hooks hk = {.monitor = count_event, .mctx = &t};
+    assert_int_equal(cell_stage_run(md, &d, &hk, &r), 0);
+    if (!(t.accept + t.relax == r.increments && t.cut == r.cuts && t.end == 1 &&
+          t.jump_events == r.counts[CELL_COUNT_CRACK_JUMP] &&
+          t.to_arc == r.counts[CELL_COUNT_TO_ARC] &&
+          t.to_disp == r.counts[CELL_COUNT_TO_DISPLACEMENT] && t.other == 0)) {
+      print_error("%s: events accept %d relax %d cut %d end %d jumps %d to-arc %d to-disp %d "
+                  "other %d; stage: increments %d cuts %d jumps %d to-arc %d to-disp %d\n",
+                  cell_stage_name(ids[i]), t.accept, t.relax, t.cut, t.end, t.jump_events,
+                  t.to_arc, t.to_disp, t.other, r.increments, r.cuts,
+                  r.counts[CELL_COUNT_CRACK_JUMP], r.counts[CELL_COUNT_TO_ARC],
+                  r.counts[CELL_COUNT_TO_DISPLACEMENT]);
+      fail();
+    }
+    assert_int_equal(r.status, 0);
+    assert_true(r.end > CELL_REASON_NONE);
+    for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
+    cell_record_free(&r);
+  }
+  /* the scene reaches what the test is about */
+  assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
+  assert_true(total[CELL_COUNT_TO_ARC] > 0);
+  assert_true(total[CELL_COUNT_CRACK_TIP] > 0);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
+int main(void)
+{
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_table),
+      cmocka_unit_test(test_define),
+      cmocka_unit_test(test_reason_texts),
+      cmocka_unit_test(test_newton_texts),
+      cmocka_unit_test(test_monitor_account),
+  };
+  return cmocka_run_group_tests_name("stage", tests, NULL, NULL);
+}
