@@ -1,6 +1,7 @@
-/* h5io.h -- the HDF5 helpers of the cell module's files (output.c, validate.c): error
- * messages that name the file and the object, NaN refused before anything is written,
- * creation of datasets, attributes and groups.  Private to cell/.
+/* h5io.h -- the HDF5 helpers of the cell module's files (the output file, the
+ * validation group, the study report): error messages that name the file and the object,
+ * NaN refused before anything is written, creation of datasets, attributes and groups,
+ * and their readers.  Private to cell/.
  *
  * Functions return 0 or a negative cellwork error (raised with a message).  The macros
  * FAIL, TRY and CLOSE are for functions with an `int rc` and a `done:` label that closes
@@ -65,5 +66,28 @@ int cell_h5_group(const char *file, hid_t loc, const char *name, int track_order
 
 /* An int attribute [n] (n > 0). */
 int cell_h5_attr_ints(const char *file, hid_t loc, const char *name, hsize_t n, const int *v);
+
+/* ---- readers: a missing object or attribute is CW_ERR_INPUT naming the file and the
+ * object; a failure of HDF5 is CW_ERR_LIB. */
+
+/* Does link loc/name exist? */
+int cell_h5_has(hid_t loc, const char *name);
+/* Open group (group = 1) or dataset loc/name into *out. */
+int cell_h5_open(const char *file, hid_t loc, const char *name, int group, hid_t *out);
+/* The shape of dataset loc/name, which must have rank `rank`. */
+int cell_h5_dims(const char *file, hid_t loc, const char *name, int rank, hsize_t *dims);
+/* Read dataset loc/name, whose shape must be dims, into buf as mtype. */
+int cell_h5_read(const char *file, hid_t loc, const char *name, hid_t mtype, int rank,
+                 const hsize_t *dims, void *buf);
+/* Read numeric attribute loc.name (n values) as mtype; one int, one double. */
+int cell_h5_read_attr(const char *file, hid_t loc, const char *name, hid_t mtype, size_t n,
+                      void *buf);
+int cell_h5_read_int(const char *file, hid_t loc, const char *name, int *v);
+int cell_h5_read_double(const char *file, hid_t loc, const char *name, double *v);
+/* Read string attribute loc.name (variable or fixed length) into *out (malloc'd). */
+int cell_h5_read_str(const char *file, hid_t loc, const char *name, char **out);
+/* The names of the links of group loc, by name (malloc'd; cell_h5_names_free). */
+int cell_h5_links(const char *file, hid_t loc, char ***out, int *n);
+void cell_h5_names_free(char **v, int n);
 
 #endif

@@ -3,7 +3,9 @@
  *
  * The file is written stage by stage: each write opens the file, adds one group and
  * closes it, so a run that is interrupted (or killed between stages) leaves a valid file
- * holding every completed stage.  The layout is documented in output.c and README.md.
+ * holding every completed stage.  The layout is documented in output_file.c and
+ * studies/output-layout.md; the writer is output_write.c, the readers output_read.c, the
+ * XDMF companion xdmf.c, the reader commands output_cmd.c.
  */
 #ifndef CELL_OUTPUT_H
 #define CELL_OUTPUT_H

@@ -101,18 +101,69 @@ int cell_record_add_row(cell_stage_record *r, const double row[CELL_H_NCOL],
   return 0;
 }
 
+static const cell_frame_gp_info FRAME_GP[CELL_FRAME_NGP] = {
+    [CELL_FRAME_EQPS] = {"eqps", offsetof(mat_state, eqps)},
+    [CELL_FRAME_OMEGA] = {"omega", offsetof(mat_state, omega)},
+    [CELL_FRAME_D] = {"D", offsetof(mat_state, D)},
+};
+
+const cell_frame_gp_info *cell_frame_gp_field(cell_frame_gp f)
+{
+  return (int)f >= 0 && f < CELL_FRAME_NGP ? &FRAME_GP[f] : NULL;
+}
+
+static const cell_frame_cell_info FRAME_CELL[] = {
+    {"cell_mises", CELL_AVG_MISES, 0},
+    {"cell_sigma_m", CELL_AVG_SIGMA_M, 0},
+    {"cell_eqps", CELL_AVG_FIELD, CELL_FRAME_EQPS},
+    {"cell_omega", CELL_AVG_FIELD, CELL_FRAME_OMEGA},
+    {"cell_D", CELL_AVG_FIELD, CELL_FRAME_D},
+};
+
+_Static_assert(sizeof FRAME_CELL / sizeof FRAME_CELL[0] == CELL_FRAME_NCELL,
+               "CELL_FRAME_NCELL is the number of element fields");
+
+const cell_frame_cell_info *cell_frame_cell_field(int i)
+{
+  return i >= 0 && i < CELL_FRAME_NCELL ? &FRAME_CELL[i] : NULL;
+}
+
+static const cell_result_info RESULTS[] = {
+    {"SN", offsetof(cell_results, SN), offsetof(cell_results, has_SN)},
+    {"ST", offsetof(cell_results, ST), offsetof(cell_results, has_ST)},
+    {"ST_over_SN", offsetof(cell_results, ST_over_SN), offsetof(cell_results, has_ratio)},
+    {"springback", offsetof(cell_results, springback), offsetof(cell_results, has_springback)},
+    {"side_load_after_unloading", offsetof(cell_results, side_load_after_unloading),
+     offsetof(cell_results, has_side_load)},
+    {"Rx", offsetof(cell_results, Rx), offsetof(cell_results, has_R)},
+    {"Ry", offsetof(cell_results, Ry), offsetof(cell_results, has_R)},
+    {"Rx_unloaded", offsetof(cell_results, Rx_unloaded), offsetof(cell_results, has_R_unloaded)},
+    {"Ry_unloaded", offsetof(cell_results, Ry_unloaded), offsetof(cell_results, has_R_unloaded)},
+    {"Rx_compacted", offsetof(cell_results, Rx_compacted), offsetof(cell_results, has_R_compacted)},
+    {"Ry_compacted", offsetof(cell_results, Ry_compacted), offsetof(cell_results, has_R_compacted)},
+    {"failed_layer_elements", offsetof(cell_results, failed_layer_elements), -1},
+    {"peak_compaction_stress", offsetof(cell_results, peak_compaction_stress),
+     offsetof(cell_results, has_peak_stress)},
+};
+
+_Static_assert(sizeof RESULTS / sizeof RESULTS[0] == CELL_NRESULTS,
+               "CELL_NRESULTS is the number of results");
+
+const cell_result_info *cell_result_field(int i)
+{
+  return i >= 0 && i < CELL_NRESULTS ? &RESULTS[i] : NULL;
+}
+
 static void frame_free(cell_frame *f)
 {
   free(f->u);
   free(f->sig);
-  free(f->eqps);
-  free(f->omega);
-  free(f->D);
+  for (int k = 0; k < CELL_FRAME_NGP; k++) free(f->gp[k]);
   memset(f, 0, sizeof(*f));
 }
 
-/* Append a field frame at history row `row`: copies u [2*nnode], sig [4*ngp] and the
- * eqps, omega and D (the rate-independent damage) of the states gp [ngp]. */
+/* Append a field frame at history row `row`: copies u [2*nnode], sig [4*ngp] and the point
+ * fields (FRAME_GP) of the states gp [ngp]. */
 int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
                           const double *u, const double *sig, const mat_state *gp)
 {
@@ -129,21 +180,18 @@ int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
   cell_frame f = {.row = row};
   f.u = malloc(2 * (size_t)nnode * sizeof(double));
   f.sig = malloc(4 * (size_t)ngp * sizeof(double));
-  f.eqps = malloc((size_t)ngp * sizeof(double));
-  f.omega = malloc((size_t)ngp * sizeof(double));
-  f.D = malloc((size_t)ngp * sizeof(double));
-  if (!f.u || !f.sig || !f.eqps || !f.omega || !f.D) {
+  int ok = f.u && f.sig;
+  for (int k = 0; k < CELL_FRAME_NGP; k++) ok &= (f.gp[k] = malloc((size_t)ngp * sizeof(double))) != NULL;
+  if (!ok) {
     frame_free(&f);
     return CW_ERROR(CW_ERR_MEM, "cell_record_add_frame: out of memory (%d nodes, %d points)",
                     nnode, ngp);
   }
   memcpy(f.u, u, 2 * (size_t)nnode * sizeof(double));
   memcpy(f.sig, sig, 4 * (size_t)ngp * sizeof(double));
-  for (int i = 0; i < ngp; i++) {
-    f.eqps[i] = gp[i].eqps;
-    f.omega[i] = gp[i].omega;
-    f.D[i] = gp[i].D;
-  }
+  for (int k = 0; k < CELL_FRAME_NGP; k++)
+    for (int i = 0; i < ngp; i++)
+      memcpy(&f.gp[k][i], (const char *)&gp[i] + FRAME_GP[k].state, sizeof(double));
   r->frames[r->nframe++] = f;
   return 0;
 }
@@ -221,6 +269,12 @@ void cell_checkpoint_free(cell_checkpoint *ck)
   free(ck->tied[0]);
   free(ck->tied[1]);
   memset(ck, 0, sizeof(*ck));
+}
+
+void cell_record_drop_frames(cell_stage_record *r)
+{
+  for (int i = 0; i < r->nframe; i++) frame_free(&r->frames[i]);
+  r->nframe = 0;
 }
 
 void cell_record_free(cell_stage_record *r)

@@ -10,6 +10,8 @@
 #ifndef CELL_RECORD_H
 #define CELL_RECORD_H
 
+#include <stddef.h>
+
 #include "mat.h"
 #include "scene.h"
 
@@ -65,12 +67,42 @@ typedef struct {
   double F_start[2];         /* plane reactions at the start of the stage (for landings) */
 } cell_checkpoint;
 
+/* The scalar fields of a frame at the Gauss points, each a member of the points' states:
+ * the schema of frames/<k>/<name> [ngp] (output file), one row each in record.c. */
+typedef enum {
+  CELL_FRAME_EQPS = 0,       /* "eqps": equivalent plastic strain */
+  CELL_FRAME_OMEGA,          /* "omega": damage-initiation indicator */
+  CELL_FRAME_D,              /* "D": damage (the rate-independent one) */
+  CELL_FRAME_NGP
+} cell_frame_gp;
+
+typedef struct {
+  const char *name;
+  size_t state;              /* offsetof(mat_state, ...): a double member */
+} cell_frame_gp_info;
+
+const cell_frame_gp_info *cell_frame_gp_field(cell_frame_gp f);
+
+/* The element fields of a frame (frames/<k>/cell_* [nelem], ParaView's cell data): the
+ * mean over an element's 4 points of the Mises stress, of the mean stress tr(s)/3
+ * (tension positive), or of a point field. */
+typedef enum { CELL_AVG_MISES, CELL_AVG_SIGMA_M, CELL_AVG_FIELD } cell_avg_kind;
+
+typedef struct {
+  const char *name;          /* "cell_..." */
+  cell_avg_kind kind;
+  cell_frame_gp field;       /* CELL_AVG_FIELD: which */
+} cell_frame_cell_info;
+
+enum { CELL_FRAME_NCELL = 5 };
+const cell_frame_cell_info *cell_frame_cell_field(int i);
+
 /* A field frame: the state of every point at one row of the history. */
 typedef struct {
   int row;                   /* index into the history table */
   double *u;                 /* [2*nnode] */
   double *sig;               /* [4*ngp] Cauchy stress */
-  double *eqps, *omega, *D;  /* [ngp] */
+  double *gp[CELL_FRAME_NGP];/* [ngp] each point field */
 } cell_frame;
 
 typedef struct {
@@ -109,6 +141,17 @@ typedef struct {
   double peak_compaction_stress; int has_peak_stress; /* max Fy / (a_top sigma_y) */
 } cell_results;
 
+/* The results in the file's order: the schema of /results and of info --json "results".
+ * val is the offset of the value (a double, or an int where has < 0: always defined),
+ * has the offset of its flag. */
+typedef struct {
+  const char *name;
+  ptrdiff_t val, has;
+} cell_result_info;
+
+enum { CELL_NRESULTS = 13 };
+const cell_result_info *cell_result_field(int i);
+
 /* Allocation helpers for records (record.c).  A record owns every array it points to
  * (rows and profiles grow by doubling, frames are copies); cell_record_free frees them
  * all, its checkpoint included, and zeroes the record. */
@@ -131,5 +174,7 @@ int cell_checkpoint_copy(cell_checkpoint *dst, const cell_checkpoint *src);
 /* Free the arrays of ck and zero it (a zeroed ck is fine). */
 void cell_checkpoint_free(cell_checkpoint *ck);
 void cell_record_free(cell_stage_record *r);
+/* Free the frames of r (they went to the file), keeping the rest. */
+void cell_record_drop_frames(cell_stage_record *r);
 
 #endif

@@ -297,14 +297,7 @@ int cell_run(const cell_run_opts *o)
       have_base = 1;
     }
     /* the fields went to the file; keep the history for the results */
-    for (int f = 0; f < r->nframe; f++) {
-      free(r->frames[f].u);
-      free(r->frames[f].sig);
-      free(r->frames[f].eqps);
-      free(r->frames[f].omega);
-      free(r->frames[f].D);
-    }
-    r->nframe = 0;
+    cell_record_drop_frames(r);
     if (r->status) {
       exit_status = r->end == CELL_REASON_INTERRUPTED ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
       /* a probe that stops leaves the other one its own start (the same ejected state):

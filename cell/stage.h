@@ -69,8 +69,10 @@ typedef enum {
   CELL_REASON_COUNT
 } cell_stage_reason;
 
-/* Its short name ("target_rd", "min_step", ...): the output file's `end` attribute. */
+/* Its short name ("target_rd", "min_step", ...): the output file's `end` attribute; and
+ * back (CELL_REASON_NONE for a name that is none of them). */
 const char *cell_stage_reason_name(cell_stage_reason r);
+cell_stage_reason cell_stage_reason_by_name(const char *name);
 
 /* Did a stage that ended for reason r stop short of its end (not converged)? */
 int cell_stage_reason_stopped(cell_stage_reason r);

@@ -60,6 +60,13 @@ const char *cell_stage_reason_name(cell_stage_reason r)
   return (int)r >= 0 && r < CELL_REASON_COUNT ? REASONS[r].name : "?";
 }
 
+cell_stage_reason cell_stage_reason_by_name(const char *name)
+{
+  for (int r = 0; r < CELL_REASON_COUNT; r++)
+    if (!strcmp(name, REASONS[r].name)) return (cell_stage_reason)r;
+  return CELL_REASON_NONE;
+}
+
 int cell_stage_reason_stopped(cell_stage_reason r)
 {
   return (int)r < 0 || r >= CELL_REASON_COUNT || REASONS[r].stopped;

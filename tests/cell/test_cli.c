@@ -1549,6 +1549,73 @@ static void test_keys(void **state)
   cmd_free(&c);
 }
 
+/* --monitor: one line per step decision on stdout, the stage's own; as many accepted
+ * increments as the file's history has rows past the start; one "end" line with the
+ * stage's reason.  info --json names the end ("target_rd") and the stepper's counts;
+ * `report` gives the header and one line with the scene's N and the stage. */
+static void test_monitor_report(void **state)
+{
+  tcase *t = *state;
+  char out[128];
+  path_in(t->dir, "mon.h5", out, sizeof out);
+  cmd c;
+  cmd_init(&c);
+  cmd_args(&c, bin(), "run", MINIMAL, "-o", out, TINY_SETS, "--set", "run.stages=compaction",
+           "--quiet", "--monitor", (char *)NULL);
+  c.timeout = 30;
+  cmd_run(&c);
+  expect_status(&c, CELL_EXIT_OK);
+  int accepted = 0, ends = 0, others = 0;
+  const char *o = out_of(&c), *end_line = "";
+  for (const char *l = o; *l;) {
+    const char *e = strchr(l, '\n');
+    size_t n = e ? (size_t)(e - l) : strlen(l);
+    char line[512];
+    snprintf(line, sizeof line, "%.*s", (int)(n < sizeof line ? n : sizeof line - 1), l);
+    char stage[32], kind[32];
+    int inc;
+    if (sscanf(line, "%31s %d %31s", stage, &inc, kind) != 3 || strcmp(stage, "compaction"))
+      others++;
+    else if (!strcmp(kind, "accept") || !strcmp(kind, "landed")) accepted++;
+    else if (!strcmp(kind, "end")) ends++, end_line = l;
+    l += n + (e ? 1 : 0);
+  }
+  json_summary js;
+  info_json(out, &js);
+  expect(&c, others == 0, "every stdout line \"compaction INC KIND ...\"");
+  expect(&c, ends == 1 && strstr(end_line, "target relative density reached"),
+         "one end line with the reason");
+  expect(&c, js.nstage == 1 && accepted == js.rows[0] - 1,
+         "one accept line per increment (%d lines, %d rows)", accepted, js.rows[0]);
+  finish(&c);
+  cmd_free(&c);
+
+  cmd p;
+  cmd_init(&p);
+  cmd_args(&p, bin(), "info", out, "--json", (char *)NULL);
+  cmd_run(&p);
+  expect_status(&p, CELL_EXIT_OK);
+  expect(&p, strstr(out_of(&p), "\"end\": \"target_rd\"") != NULL, "\"end\": \"target_rd\"");
+  expect(&p, strstr(out_of(&p), "\"counts\": {\"crack_jumps\": 0, \"crack_tips\": 0, "
+                                "\"to_arc\": 0, \"to_displacement\": 0}") != NULL,
+         "the stepper's counts, all 0");
+  finish(&p);
+  cmd_free(&p);
+
+  cmd r;
+  cmd_init(&r);
+  cmd_args(&r, bin(), "report", out, (char *)NULL);
+  cmd_run(&r);
+  expect_status(&r, CELL_EXIT_OK);
+  expect(&r, count_lines(out_of(&r)) == 2 &&
+                 !strncmp(out_of(&r), "file,geometry.hoop_elements,", 28) &&
+                 strstr(out_of(&r), ",SN,ST,") && strstr(out_of(&r), ",12,") &&
+                 strstr(out_of(&r), ",\"compaction\"\n"),
+         "a header and one line: N = 12, the stage compaction");
+  finish(&r);
+  cmd_free(&r);
+}
+
 /* ---- main ------------------------------------------------------------------------------- */
 
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -1596,6 +1663,7 @@ int main(void)
       T(test_from_restart),
       T(test_from_same_file_other_name),
       T(test_no_convergence),
+      T(test_monitor_report),
       T(test_interrupt),
   };
   int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
