@@ -161,6 +161,113 @@ static int same_file(const char *a, const char *b)
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
+/* The stages this run runs (those after the restart point), defined for scene sc; 0 or
+ * an exit status after a message. */
+static int plan(const cell_run_opts *o, const cell_scene *sc, cell_stage_id *from_id,
+                cell_stage_def *defs, int *nrun)
+{
+  *from_id = CELL_STAGE_COUNT;
+  *nrun = 0;
+  if (o->from_stage && cell_stage_by_name(o->from_stage, from_id)) {
+    fprintf(stderr, "cellwork: --from %s:%s: unknown stage '%s'\n", o->from_file, o->from_stage,
+            o->from_stage);
+    return CELL_EXIT_INPUT;
+  }
+  if (o->from_stage && cell_stage_is_probe(*from_id)) {
+    fprintf(stderr, "cellwork: --from %s:%s: a probe's end starts nothing; restart from the "
+            "stage before the probes\n", o->from_file, o->from_stage);
+    return CELL_EXIT_INPUT;
+  }
+  for (int i = 0; i < sc->n_stages; i++) {
+    /* done in the source run */
+    if (o->from_stage && cell_stage_rank(sc->stages[i]) <= cell_stage_rank(*from_id)) continue;
+    if (cell_stage_define(sc, sc->stages[i], &defs[*nrun])) {
+      fprintf(stderr, "cellwork: %s: [run] stages: stage '%s' cannot run in this scene\n",
+              sc->path, cell_stage_name(sc->stages[i]));
+      return CELL_EXIT_INPUT;
+    }
+    (*nrun)++;
+  }
+  if (o->from_file && same_file(o->from_file, o->out)) {
+    fprintf(stderr, "cellwork: --from %s: the output must be another file\n", o->from_file);
+    return CELL_EXIT_INPUT;
+  }
+  return 0;
+}
+
+/* A run in progress: its model, the records of its stages (copied and run), the state
+ * the probes start from. */
+typedef struct {
+  const cell_run_opts *o;
+  cell_mesh *mesh;
+  cell_model *md;
+  cell_stage_record recs[2 * CELL_MAX_STAGES];
+  int nrec, order;
+  cell_checkpoint base;
+  int have_base;
+  double t0;
+  progress_ctx pc;
+} run_ctx;
+
+/* The source run's stages up to the restart point come along, so that the new file (and
+ * its results) describe the whole life. */
+static int copy_source(run_ctx *c, cell_stage_id from_id)
+{
+  const cell_run_opts *o = c->o;
+  for (int i = 0; i < CELL_STAGE_COUNT; i++) {
+    cell_stage_id id = (cell_stage_id)i;
+    if (cell_stage_rank(id) > cell_stage_rank(from_id)) continue;
+    cell_stage_record *r = &c->recs[c->nrec];
+    r->id = id;
+    int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
+    if (rc < 0) return CELL_EXIT_ERROR;
+    if (rc > 0) continue;
+    if (cell_output_copy_stage(o->from_file, o->out, cell_stage_name(id))) return CELL_EXIT_ERROR;
+    c->nrec++;
+    c->order++;
+  }
+  return 0;
+}
+
+/* Run stage d, write it, and keep the state the probes start from.  0, or an exit status
+ * (CELL_EXIT_STOPPED, _SIGNAL: the record says why); *end: the run ends here. */
+static int run_stage(run_ctx *c, const cell_stage_def *d, int *end)
+{
+  const cell_run_opts *o = c->o;
+  *end = 0;
+  /* both probes start from one state: the end of the last stage that is not a probe */
+  if (cell_stage_is_probe(d->id) && c->have_base && cell_model_load(c->md, &c->base))
+    return *end = 1, CELL_EXIT_ERROR;
+  cell_stage_record *r = &c->recs[c->nrec];
+  if (cell_record_init(r, d->id, c->mesh->n_arc)) return *end = 1, CELL_EXIT_ERROR;
+  c->nrec++;
+  c->pc.stage = cell_stage_name(d->id);
+  const cell_stage_hooks hk = {.t_run0 = c->t0, .progress = progress, .pctx = &c->pc,
+                               .interrupted = poll_signals,
+                               .monitor = o->monitor ? monitor : NULL};
+  int rc = cell_stage_run(c->md, d, &hk, r);
+  if (c->pc.tty) fprintf(stderr, "\n");
+  if (rc < 0 || cell_output_write_stage(o->out, c->mesh, r, c->order++))
+    return *end = 1, CELL_EXIT_ERROR;
+  if (!o->quiet)
+    fprintf(stderr, "cellwork: %s: %s (%s), %d increments, %d Newton iterations, %.1f s\n",
+            cell_stage_name(d->id), r->status ? "stopped" : "converged", r->reason,
+            r->increments, r->iterations, r->t_wall);
+  if (!cell_stage_is_probe(d->id)) {
+    cell_checkpoint_free(&c->base);
+    if (cell_checkpoint_copy(&c->base, &r->ck)) return *end = 1, CELL_EXIT_ERROR;
+    c->have_base = 1;
+  }
+  /* the fields went to the file; keep the history for the results */
+  cell_record_drop_frames(r);
+  if (!r->status) return 0;
+  const int st = r->end == CELL_REASON_INTERRUPTED ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
+  /* a probe that stops leaves the other one its own start (the same ejected state): it
+   * still runs; any other stage that stops ends the run */
+  *end = st == CELL_EXIT_SIGNAL || !cell_stage_is_probe(d->id);
+  return st;
+}
+
 int cell_run(const cell_run_opts *o)
 {
   /* from here on SIGINT and SIGTERM are polled, never fatal: nothing is half written */
@@ -171,57 +278,25 @@ int cell_run(const cell_run_opts *o)
   sigprocmask(SIG_BLOCK, &block, NULL);
   cell_scene sc;
   if (cell_scene_load(&sc, o->scene_path, o->nsets, o->sets)) return CELL_EXIT_INPUT;
-
-  /* which stages, from which state */
-  cell_stage_id from_id = CELL_STAGE_COUNT;
-  if (o->from_stage && cell_stage_by_name(o->from_stage, &from_id)) {
-    fprintf(stderr, "cellwork: --from %s:%s: unknown stage '%s'\n", o->from_file, o->from_stage,
-            o->from_stage);
-    return CELL_EXIT_INPUT;
-  }
+  cell_stage_id from_id;
   cell_stage_def defs[CELL_MAX_STAGES];
-  int nrun = 0;
-  if (o->from_stage && cell_stage_is_probe(from_id)) {
-    fprintf(stderr, "cellwork: --from %s:%s: a probe's end starts nothing; restart from the "
-            "stage before the probes\n", o->from_file, o->from_stage);
-    return CELL_EXIT_INPUT;
-  }
-  for (int i = 0; i < sc.n_stages; i++) {
-    /* done in the source run */
-    if (o->from_stage && cell_stage_rank(sc.stages[i]) <= cell_stage_rank(from_id)) continue;
-    if (cell_stage_define(&sc, sc.stages[i], &defs[nrun])) {
-      fprintf(stderr, "cellwork: %s: [run] stages: stage '%s' cannot run in this scene\n",
-              sc.path, cell_stage_name(sc.stages[i]));
-      return CELL_EXIT_INPUT;
-    }
-    nrun++;
-  }
-  if (o->from_file && same_file(o->from_file, o->out)) {
-    fprintf(stderr, "cellwork: --from %s: the output must be another file\n", o->from_file);
-    return CELL_EXIT_INPUT;
-  }
+  int nrun;
+  int exit_status = plan(o, &sc, &from_id, defs, &nrun);
+  if (exit_status) return exit_status;
 
-  int exit_status = CELL_EXIT_OK;
-  cell_mesh *mesh = NULL;
-  cell_model *md = NULL;
-  cell_stage_record recs[2 * CELL_MAX_STAGES];
-  int nrec = 0;
-  cell_checkpoint base = {0};
-  int have_base = 0;
-  memset(recs, 0, sizeof recs);
-  double t0 = cell_clock();
-
-  if (cell_mesh_create(&sc, &mesh) || cell_model_create(&sc, mesh, &md)) {
+  run_ctx *c = calloc(1, sizeof *c);
+  if (!c) return CELL_EXIT_ERROR;
+  c->o = o;
+  c->t0 = cell_clock();
+  c->pc.tty = !o->quiet && isatty(2);
+  if (cell_mesh_create(&sc, &c->mesh) || cell_model_create(&sc, c->mesh, &c->md)) {
     exit_status = CELL_EXIT_ERROR;
     goto out;
   }
   if (o->from_stage) {
-    if (cell_output_read_checkpoint(o->from_file, o->from_stage, mesh, &base)) {
-      exit_status = CELL_EXIT_INPUT;
-      goto out;
-    }
-    have_base = 1;
-    if (cell_model_load(md, &base)) {
+    c->have_base = 1;
+    if (cell_output_read_checkpoint(o->from_file, o->from_stage, c->mesh, &c->base) ||
+        cell_model_load(c->md, &c->base)) {
       exit_status = CELL_EXIT_INPUT;
       goto out;
     }
@@ -230,89 +305,25 @@ int cell_run(const cell_run_opts *o)
     exit_status = CELL_EXIT_SIGNAL;
     goto out;
   }
-  if (cell_output_create(o->out, &sc, mesh, CELLWORK_VERSION)) {
+  if (cell_output_create(o->out, &sc, c->mesh, CELLWORK_VERSION)) {
     exit_status = CELL_EXIT_ERROR;
     goto out;
   }
-  int order = 0;
-  if (o->from_stage) {
-    /* the source run's stages up to the restart point come along, so that the new file
-     * (and its results) describe the whole life */
-    for (int i = 0; i < CELL_STAGE_COUNT; i++) {
-      cell_stage_id id = (cell_stage_id)i;
-      if (cell_stage_rank(id) > cell_stage_rank(from_id)) continue;
-      cell_stage_record *r = &recs[nrec];
-      r->id = id;
-      int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
-      if (rc < 0) {
-        exit_status = CELL_EXIT_ERROR;
-        goto out;
-      }
-      if (rc > 0) continue;
-      if (cell_output_copy_stage(o->from_file, o->out, cell_stage_name(id))) {
-        exit_status = CELL_EXIT_ERROR;
-        goto out;
-      }
-      nrec++;
-      order++;
-    }
-  }
-
-  progress_ctx pc = {.tty = !o->quiet && isatty(2)};
-  for (int i = 0; i < nrun; i++) {
-    const cell_stage_def *d = &defs[i];
-    /* both probes start from one state: the end of the last stage that is not a probe */
-    if (cell_stage_is_probe(d->id) && have_base) {
-      if (cell_model_load(md, &base)) {
-        exit_status = CELL_EXIT_ERROR;
-        goto out;
-      }
-    }
-    cell_stage_record *r = &recs[nrec];
-    if (cell_record_init(r, d->id, mesh->n_arc)) {
-      exit_status = CELL_EXIT_ERROR;
-      goto out;
-    }
-    nrec++;
-    pc.stage = cell_stage_name(d->id);
-    const cell_stage_hooks hk = {.t_run0 = t0, .progress = progress, .pctx = &pc,
-                                 .interrupted = poll_signals,
-                                 .monitor = o->monitor ? monitor : NULL};
-    int rc = cell_stage_run(md, d, &hk, r);
-    if (pc.tty) fprintf(stderr, "\n");
-    if (rc < 0 || cell_output_write_stage(o->out, mesh, r, order++)) {
-      exit_status = CELL_EXIT_ERROR;
-      goto out;
-    }
-    if (!o->quiet)
-      fprintf(stderr, "cellwork: %s: %s (%s), %d increments, %d Newton iterations, %.1f s\n",
-              cell_stage_name(d->id), r->status ? "stopped" : "converged", r->reason,
-              r->increments, r->iterations, r->t_wall);
-    if (!cell_stage_is_probe(d->id)) {
-      cell_checkpoint_free(&base);
-      if (cell_checkpoint_copy(&base, &r->ck)) {
-        exit_status = CELL_EXIT_ERROR;
-        goto out;
-      }
-      have_base = 1;
-    }
-    /* the fields went to the file; keep the history for the results */
-    cell_record_drop_frames(r);
-    if (r->status) {
-      exit_status = r->end == CELL_REASON_INTERRUPTED ? CELL_EXIT_SIGNAL : CELL_EXIT_STOPPED;
-      /* a probe that stops leaves the other one its own start (the same ejected state):
-       * it still runs; any other stage that stops ends the run */
-      if (exit_status == CELL_EXIT_SIGNAL || !cell_stage_is_probe(d->id)) break;
-    }
+  if (o->from_stage && (exit_status = copy_source(c, from_id))) goto out;
+  for (int i = 0, end = 0; i < nrun && !end; i++) {
+    int st = run_stage(c, &defs[i], &end);
+    if (st) exit_status = st;
+    if (st == CELL_EXIT_ERROR) goto out;
   }
   cell_results res;
-  cell_results_compute(&sc, recs, nrec, &res);
+  cell_results_compute(&sc, c->recs, c->nrec, &res);
   if (cell_output_write_results(o->out, &res)) exit_status = CELL_EXIT_ERROR;
 
 out:
-  for (int i = 0; i < nrec; i++) cell_record_free(&recs[i]);
-  cell_checkpoint_free(&base);
-  cell_model_destroy(&md);
-  cell_mesh_destroy(&mesh);
+  for (int i = 0; i < c->nrec; i++) cell_record_free(&c->recs[i]);
+  cell_checkpoint_free(&c->base);
+  cell_model_destroy(&c->md);
+  cell_mesh_destroy(&c->mesh);
+  free(c);
   return exit_status;
 }
