@@ -247,7 +247,7 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
     Dv = ds.Dv;
     if (ec->upl) {
       /* the plastic displacement of the element's fracture process and its gradient (the
-       * constraint of fracture-process controlled path following, model.c) */
+       * constraint of fracture-process controlled path following, constraint.c) */
       memset(ec->upl, 0, 9 * sizeof(double));
       ec->upl[8] = ds.upl - old[0].upl;
       if (tangent)

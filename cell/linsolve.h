@@ -1,7 +1,7 @@
 /* linsolve.h -- sparse direct solves of the Newton systems (part of the cell module).
  *
  * The matrix has one fixed compressed-column pattern for the whole life of a model
- * (contact and failure change values, never the pattern: see assembly.c), so the
+ * (contact and failure change values, never the pattern: see assemble.c), so the
  * symbolic analysis is done once and every Newton iteration only refactorizes
  * numerically (CHOLMOD: "the analysis can be re-used simply by calling this routine a
  * second time with another matrix").  UMFPACK (LU) serves unsymmetric tangents; CHOLMOD

@@ -119,7 +119,7 @@
 _Static_assert(sizeof(mat_state) ==
                    ((10 * sizeof(double) + sizeof(int) + _Alignof(mat_state) - 1) /
                     _Alignof(mat_state)) * _Alignof(mat_state),
-               "mat_state changed: update cell_out_gp_type() in output.c");
+               "mat_state changed: update cell_out_gp_type() in output_file.c");
 
 /* The shortest %g form of v that reads back as exactly v; integers below 1e15 without
  * an exponent (100, not 1e+02). */

@@ -3,7 +3,7 @@
  *
  * A run is a sequence of stage records.  Each holds the history table (one row per
  * converged increment), the contact pressure profiles of every row, field frames at
- * chosen rows and the checkpoint of the stage end.  The writer (output.c) turns a
+ * chosen rows and the checkpoint of the stage end.  The writer (output_write.c) turns a
  * record into a group of the output file; the reader commands (info, history, profile)
  * read the file back.  Records are plain data: no pointers into the model.
  */

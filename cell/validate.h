@@ -57,7 +57,7 @@ typedef enum {
 #define CELL_VAL_MAX_LEVELS (CELL_MAX_LIST + 2)
 #define CELL_VAL_INNER 0.8 /* the start's non-uniformity is measured over r <= 0.8 a0 */
 #define CELL_VAL_LAND_TOL 1e-2 /* a row is "landed" on a target when |P/P0 - at| <= this:
-                                  the driver lands to 1e-6 (stage.c) except across a jump
+                                  the driver lands to 1e-6 (control_disp.c) except across a jump
                                   of the reaction (a node that comes into contact at the
                                   tensile edge of a tied contact), where it brackets the
                                   jump to 1e-10 R; the row's own P/P0 is what is compared */

@@ -566,7 +566,7 @@ static void copy_file(const char *from, const char *to)
 /* minimal.ini at N = 12, compacted to RD 0.80, compaction only: about 0.2 s. */
 #define TINY_SETS "--set", "geometry.hoop_elements=12", "--set", "compaction.rd=0.80"
 #define TINY_RD 0.80
-/* compaction lands on its target RD to 1e-6 absolute (landing_tol in cell/stage.c, SPEC 6),
+/* compaction lands on its target RD to 1e-6 absolute (landing_tol in cell/solver_opts.c, SPEC 6),
  * plus the rounding of the comparison */
 #define RD_TOL (1e-6 + 1e-12)
 

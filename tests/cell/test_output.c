@@ -1,5 +1,5 @@
 /* test_output.c -- the HDF5 output file, its XDMF companion and the reader commands
- * (cell/output.c, cell/record.c).
+ * (cell/output_*.c, cell/xdmf.c, cell/record.c).
  *
  * A hand-made 3 x 3-node mesh (4 quads, 3 arc nodes), two stage records filled with
  * high-entropy values (a fixed-seed generator), results with undefined entries.  The file

@@ -152,7 +152,7 @@ static void free_run(vrun *r)
 
 /* The levels must be the start and the four landings (and the end of unloading).  The
  * driver lands to 1e-6; a tied contact can only come within the jump of its reaction
- * when a node comes into contact at its tensile edge (stage.c brackets the jump), so
+ * when a node comes into contact at its tensile edge (control_disp.c brackets the jump), so
  * full cohesion is checked to tol = 1e-2, cohesionless to 1e-5. */
 static void check_levels(const cell_validation *v, double tol)
 {
