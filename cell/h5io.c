@@ -208,6 +208,15 @@ int cell_h5_attr_ints(const char *file, hid_t loc, const char *name, hsize_t n, 
   return cell_h5_attr(file, loc, name, H5T_STD_I32LE, H5T_NATIVE_INT, n, v);
 }
 
+int cell_h5_replace(const char *file, hid_t loc, const char *partial, const char *name)
+{
+  if (H5Lexists(loc, name, H5P_DEFAULT) > 0 && H5Ldelete(loc, name, H5P_DEFAULT) < 0)
+    return H5ERR(file, loc, name, "replace group");
+  if (H5Lmove(loc, partial, loc, name, H5P_DEFAULT, H5P_DEFAULT) < 0)
+    return H5ERR(file, loc, partial, "rename group");
+  return 0;
+}
+
 /* ---- readers ---------------------------------------------------------------------- */
 
 int cell_h5_has(hid_t loc, const char *name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }

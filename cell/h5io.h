@@ -67,6 +67,10 @@ int cell_h5_group(const char *file, hid_t loc, const char *name, int track_order
 /* An int attribute [n] (n > 0). */
 int cell_h5_attr_ints(const char *file, hid_t loc, const char *name, hsize_t n, const int *v);
 
+/* The group written under loc/partial becomes loc/name, replacing an older one: a write
+ * that fails half way never leaves half a group under the final name. */
+int cell_h5_replace(const char *file, hid_t loc, const char *partial, const char *name);
+
 /* ---- readers: a missing object or attribute is CW_ERR_INPUT naming the file and the
  * object; a failure of HDF5 is CW_ERR_LIB. */
 

@@ -355,10 +355,7 @@ static int output_write_stage(const char *path, const cell_mesh *m, const cell_s
             name);
     goto done;
   }
-  if (cell_h5_has(st, name) && H5Ldelete(st, name, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, st, name, "replace group"));
-  if (H5Lmove(st, partial, st, name, H5P_DEFAULT, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, st, partial, "rename group"));
+  TRY(cell_h5_replace(path, st, partial, name));
   CLOSE(st);
   TRY(cell_out_write_xdmf(path, f));
 done:
@@ -411,10 +408,7 @@ static int output_write_results(const char *path, const cell_results *res)
     H5Ldelete(f, "results.partial", H5P_DEFAULT);
     goto done;
   }
-  if (cell_h5_has(f, "results") && H5Ldelete(f, "results", H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, f, "results", "replace group"));
-  if (H5Lmove(f, "results.partial", f, "results", H5P_DEFAULT, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, f, "results.partial", "rename group"));
+  TRY(cell_h5_replace(path, f, "results.partial", "results"));
 done:
   CLOSE(g);
   if (f >= 0 && H5Fclose(f) < 0 && rc == 0)
@@ -459,10 +453,7 @@ static int copy_stage(const char *src, const char *dst, const char *stage)
     H5Ldelete(st, partial, H5P_DEFAULT);
     FAIL(CW_ERROR(CW_ERR_LIB, "%s: HDF5 could not copy %s to %s", src, sp, dst));
   }
-  if (cell_h5_has(st, stage) && H5Ldelete(st, stage, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(dst, st, stage, "replace group"));
-  if (H5Lmove(st, partial, st, stage, H5P_DEFAULT, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(dst, st, partial, "rename group"));
+  TRY(cell_h5_replace(dst, st, partial, stage));
   CLOSE(st);
   TRY(cell_out_write_xdmf(dst, fd));
 done:

@@ -455,10 +455,7 @@ static int validation_write(const char *path, const cell_validation *v)
   TRY(write_group(path, g, v));
   cell_h5_close(g);
   g = -1;
-  if (H5Lexists(f, "validation", H5P_DEFAULT) > 0 && H5Ldelete(f, "validation", H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, -1, "validation", "replace the group"));
-  if (H5Lmove(f, "validation.partial", f, "validation", H5P_DEFAULT, H5P_DEFAULT) < 0)
-    FAIL(H5ERR(path, -1, "validation.partial", "rename the group"));
+  TRY(cell_h5_replace(path, f, "validation.partial", "validation"));
 done:
   cell_h5_close(g);
   if (rc < 0 && f >= 0 && H5Lexists(f, "validation.partial", H5P_DEFAULT) > 0)
