@@ -157,6 +157,8 @@ for c in $sel; do
     done
     if [ -f "$g/checkpoints.h5" ]; then
       h5diff -q "$g/checkpoints.h5" "$d/checkpoints.h5" >/dev/null 2>&1 || msg="$msg checkpoints.h5(h5diff)"
+    else
+      case " $H5_CASES " in *" $c "*) msg="$msg checkpoints.h5(no golden file)" ;; esac
     fi
   fi
   if [ -n "$msg" ]; then
