@@ -5,7 +5,11 @@
  * the output file back and prints, per case: degrees of freedom, increments, Newton
  * iterations (total and median per increment), cuts, factorizations and symbolic
  * analyses, time in assembly, factorization and solves, wall time, peak memory, and for
- * the Hertz cases the errors in the contact size and in the pressure profile.
+ * the Hertz cases the errors in the contact size and in the pressure profile.  The speed
+ * unit is one CHOLMOD factorization of the elastic tangent of the case's own mesh, timed
+ * in this process after the case (cell_model_factor_unit): wall times in that unit
+ * ("factorization-equivalents") compare across meshes and across loads of a shared
+ * machine, where seconds do not (issue 12).
  * A timing is never a test: this is the place for them.
  */
 #define _DEFAULT_SOURCE /* wait4 */
@@ -20,6 +24,7 @@
 #include "cell.h"
 #include "cw_err.h"
 #include "linsolve.h"
+#include "model.h"
 #include "validate.h"
 
 typedef struct {
@@ -68,11 +73,21 @@ static void print_case(const bench_case *c, const char *out, int rc, double wall
   if (cell_scene_load(&sc, c->scene, nsets, (char **)c->sets)) return;
   cell_mesh *m = NULL;
   int nnode = 0;
-  if (!cell_mesh_create(&sc, &m)) nnode = m->nnode;
-  printf("\n%s  (exit %d, wall %.1f s, peak memory %.0f MB, %d dofs)\n", c->name, rc, wall,
-         rss / 1024.0, 2 * nnode);
-  printf("  %-17s %6s %7s %6s %5s %5s %4s %8s %8s %8s %8s  %s\n", "stage", "incr", "newton",
-         "median", "cuts", "fact", "sym", "assemb s", "factor s", "solve s", "wall s", "status");
+  double unit = 0;
+  if (!cell_mesh_create(&sc, &m)) {
+    nnode = m->nnode;
+    if (cell_model_factor_unit(&sc, m, 7, &unit)) unit = 0;
+  }
+  /* the speed unit (issue 12): one CHOLMOD factorization of the elastic tangent of this
+   * mesh, timed now, in this process, on this machine's present load */
+  printf("\n%s  (exit %d, %d dofs, peak memory %.0f MB)\n", c->name, rc, 2 * nnode,
+         rss / 1024.0);
+  printf("  wall %.1f s = %.0f factorization-equivalents (one CHOLMOD factorization of the "
+         "elastic tangent: %.2f ms)\n",
+         wall, unit > 0 ? wall / unit : NAN, 1e3 * unit);
+  printf("  %-17s %6s %7s %6s %5s %5s %4s %8s %8s %8s %8s %7s  %s\n", "stage", "incr", "newton",
+         "median", "cuts", "fact", "sym", "assemb s", "factor s", "solve s", "wall s", "f-eq",
+         "status");
   for (int i = 0; i < sc.n_stages; i++) {
     cell_stage_record r;
     memset(&r, 0, sizeof r);
@@ -84,10 +99,10 @@ static void print_case(const bench_case *c, const char *out, int rc, double wall
     qsort(it, n, sizeof(double), cmp_double);
     double med = n ? (n % 2 ? it[n / 2] : 0.5 * (it[n / 2 - 1] + it[n / 2])) : 0;
     free(it);
-    printf("  %-17s %6d %7d %6.1f %5d %5d %4d %8.2f %8.2f %8.2f %8.2f  %s\n",
+    printf("  %-17s %6d %7d %6.1f %5d %5d %4d %8.2f %8.2f %8.2f %8.2f %7.0f  %s\n",
            cell_stage_name(r.id), r.increments, r.iterations, med, r.cuts, r.factorizations,
            r.symbolic, r.t_assembly, r.t_factor, r.t_solve, r.t_wall,
-           r.status ? r.reason : "converged");
+           unit > 0 ? r.t_wall / unit : NAN, r.status ? r.reason : "converged");
     if (hertz && r.id == CELL_STAGE_COMPACTION && r.nrow > 0) {
       cell_hertz_cmp h;
       if (!cell_hertz_compare(&sc, &r, r.nrow - 1, &h))

@@ -33,7 +33,8 @@ typedef struct {
   const char *from_file;  /* restart: checkpoint file ... */
   const char *from_stage; /* ... and stage (NULL: no restart) */
   int quiet;              /* no progress line */
-  int monitor;            /* one line per step decision on stdout (--monitor) */
+  int monitor;            /* one line per step decision on stdout (--monitor); 2: and per
+                             Newton iterate (--monitor newton) */
 } cell_run_opts;
 
 /* Run a scene; returns an exit status (CELL_EXIT_*). */

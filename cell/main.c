@@ -1,7 +1,7 @@
 /* main.c -- bin/cellwork: the command line over the cell library.
  *
  *   cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]
- *                [--monitor]
+ *                [--monitor[=newton]]
  *   cellwork mesh SCENE -o CELL.msh [--set ...]
  *   cellwork info OUT.h5 [--json]
  *   cellwork history OUT.h5 STAGE --csv
@@ -30,7 +30,7 @@ static int usage(FILE *f)
   fprintf(f,
           "usage:\n"
           "  cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]\n"
-          "               [--monitor]\n"
+          "               [--monitor[=newton]]\n"
           "  cellwork mesh SCENE -o CELL.msh [--set section.key=value ...]\n"
           "  cellwork info OUT.h5 [--json]\n"
           "  cellwork history OUT.h5 STAGE --csv\n"
@@ -64,6 +64,7 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
     else if (!strcmp(a, "--from") && i + 1 < argc) c->from = argv[++i];
     else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) c->quiet = 1;
     else if (!strcmp(a, "--monitor")) c->monitor = 1;
+    else if (!strcmp(a, "--monitor=newton")) c->monitor = 2; /* and every Newton iterate */
     else if (a[0] == '-' && a[1]) {
       fprintf(stderr, "cellwork: unknown option '%s'\n", a);
       return -1;

@@ -10,6 +10,49 @@
 #include "cw_err.h"
 #include "model_impl.h"
 
+/* ---- the speed unit ------------------------------------------------------------------ */
+
+static int cmp_dbl(const void *a, const void *b)
+{
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+int cell_model_factor_unit(const cell_scene *sc, const cell_mesh *m, int reps, double *seconds)
+{
+  if (reps < 1) reps = 1;
+  cell_model *md = NULL;
+  cell_linsolve *ls = NULL;
+  double *t = NULL;
+  int rc = cell_model_create(sc, m, &md);
+  if (!rc) {
+    cell_model_impose(md);
+    rc = cell_model_assemble(md, 1);
+    if (rc > 0) rc = CW_ERROR(CW_ERR_INTERNAL, "the virgin mesh does not assemble");
+  }
+  /* the elastic tangent is symmetric positive definite: CHOLMOD, as the unit */
+  if (!rc) rc = cell_linsolve_create(md->neq, md->Ap, md->Ai, CELL_LS_CHOLMOD, &ls);
+  if (!rc && !(t = malloc(reps * sizeof *t))) rc = CW_ERROR(CW_ERR_MEM, "out of memory");
+  if (!rc) rc = cell_linsolve_factor(ls, md->Ax); /* the symbolic analysis, not timed */
+  for (int k = 0; !rc && k < reps; k++) {
+    double t0 = cell_clock();
+    rc = cell_linsolve_factor(ls, md->Ax);
+    t[k] = cell_clock() - t0;
+  }
+  cell_ls_stats st = {0};
+  if (ls) cell_linsolve_stats(ls, &st);
+  if (rc > 0 || (!rc && st.kind != CELL_LS_CHOLMOD))
+    rc = CW_ERROR(CW_ERR_INTERNAL, "the elastic tangent is not positive definite");
+  if (!rc) {
+    qsort(t, reps, sizeof *t, cmp_dbl);
+    *seconds = reps % 2 ? t[reps / 2] : 0.5 * (t[reps / 2 - 1] + t[reps / 2]);
+  }
+  free(t);
+  cell_linsolve_destroy(&ls);
+  cell_model_destroy(&md);
+  return rc;
+}
+
 /* ---- creation ------------------------------------------------------------------------ */
 
 int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out)

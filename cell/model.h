@@ -89,6 +89,12 @@ typedef struct cell_model {
 /* Build the model of scene sc on mesh m: materials, pattern, virgin state, planes at
  * L = R, nothing tied.  The scene and mesh are borrowed. */
 int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out);
+
+/* The speed unit of `cellwork bench` (issue 12): the wall time of one numeric CHOLMOD
+ * factorization of the elastic tangent of scene sc's mesh m (virgin state, nothing tied,
+ * the pattern and ordering the runs use), the median of reps factorizations after the
+ * symbolic analysis, into *seconds. */
+int cell_model_factor_unit(const cell_scene *sc, const cell_mesh *m, int reps, double *seconds);
 void cell_model_destroy(cell_model **md);
 
 /* Accept the trial as the committed state (and fail elements whose points failed);

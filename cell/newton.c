@@ -62,18 +62,42 @@ static double force_scale(const cell_model *md)
 }
 
 /* Largest residual over the live equations; the plane equations (a sum over many nodes)
- * are measured against the plane's reaction. */
-static double residual_norm(cell_model *md, double fscale)
+ * are measured against the plane's reaction.  *node: the node of the largest, -1 for a
+ * plane equation. */
+static double residual_norm(cell_model *md, double fscale, int *node)
 {
   double r = 0;
+  *node = -1;
   for (int d = 0; d < md->ndof; d++)
-    if (md->route[d] == d) r = fmax(r, fabs(md->rhs[d]) / fscale);
+    if (md->route[d] == d && fabs(md->rhs[d]) / fscale > r) {
+      r = fabs(md->rhs[d]) / fscale;
+      *node = d / 2;
+    }
   for (int p = 0; p < 2; p++)
     if (cell_model_plane_live(md, p)) {
       double R = fabs(cell_model_reaction(md, p));
-      r = fmax(r, fabs(md->rhs[md->ndof + p]) / fmax(fscale, R));
+      if (fabs(md->rhs[md->ndof + p]) / fmax(fscale, R) > r) {
+        r = fabs(md->rhs[md->ndof + p]) / fmax(fscale, R);
+        *node = -1;
+      }
     }
   return r;
+}
+
+/* Tell the monitor what this iterate shows. */
+static void report(const cell_newton_opts *o, const cell_model *md, cell_newton_iterate *it,
+                   double rn, int node, int iterations)
+{
+  if (!o->monitor) return;
+  it->iteration = iterations;
+  it->residual = rn;
+  it->node = node;
+  it->plastic = 0;
+  for (int g = 0; g < md->ngp; g++) it->plastic += md->gpt[g].eqps > md->gp[g].eqps;
+  it->tied = 0;
+  for (int p = 0; p < 2; p++)
+    for (int k = 0; k < md->m->n_arc; k++) it->tied += md->ct->tied[p][k];
+  o->monitor(o->mctx, it);
 }
 
 /* 2-norm of the live residual over the force scale: the merit of the line search. */
@@ -182,15 +206,18 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   double s = 1, merit_prev = 0, r0 = -1;
   int have_dir = 0, tries = 0, first = 1;
   iterate from = {{0, 0}, {0, 0}};
+  cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0};
   for (;;) {
     int rc = cell_model_assemble(md, 1);
     if (rc < 0) return rc;
     double fs = 0, rn = INFINITY, merit = INFINITY;
+    int worst = -1;
     if (rc != CELL_ASSEMBLY_DOMAIN) {
       fs = force_scale(md);
-      rn = residual_norm(md, fs);
+      rn = residual_norm(md, fs, &worst);
       if (pr->merit_search) merit = merit_norm(md, fs);
     }
+    report(o, md, &shown, rn, worst, res->iterations);
     if (have_dir && tries < o->max_backtracks &&
         (rc == CELL_ASSEMBLY_DOMAIN ||
          (pr->merit_search &&
@@ -199,6 +226,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       tries++;
       cell_con_back(c, md, &w, s);
       step_back(md, s, &from);
+      shown = (cell_newton_iterate){.kind = CELL_ITERATE_BACKTRACK, .step = s};
       continue;
     }
     if (rc == CELL_ASSEMBLY_DOMAIN) return finish(res, CELL_NEWTON_DOMAIN, o);
@@ -214,6 +242,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
                              o->max_toggles, &cycled);
     }
     if (released) {
+      shown = (cell_newton_iterate){.kind = CELL_ITERATE_RELEASE, .released = released};
       cell_model_impose(md);
       if (pr->load_plane && !cell_model_plane_live(md, c->plane))
         return finish(res, CELL_NEWTON_NO_DRIVE, o);
@@ -258,6 +287,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       activated += bc_activate(md->ct, p, &md->pl[p], md->x, gap_tol, o->max_toggles, &cycled);
     cell_model_impose(md);
     if (activated) merit_prev = INFINITY;
+    shown = (cell_newton_iterate){.kind = CELL_ITERATE_UPDATE, .step = s, .activated = activated};
     first = 0;
   }
 }

@@ -61,6 +61,28 @@ typedef struct {
  * Returns buf. */
 const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size_t n);
 
+/* What an assembly of an iterate shows, for the monitor (solver_opts.h).  A trace of these
+ * is how the solve is understood: which iterates jump, and why (NEWTON-TRACE). */
+typedef enum {
+  CELL_ITERATE_UPDATE,    /* after an update (full, or shortened to the update limit) */
+  CELL_ITERATE_BACKTRACK, /* after halving the last update */
+  CELL_ITERATE_RELEASE    /* after releasing tensile tied nodes (no new update) */
+} cell_iterate_kind;
+
+typedef struct cell_newton_iterate {
+  cell_iterate_kind kind;
+  int iteration;           /* updates solved for so far in this increment */
+  double residual;         /* the relative max-norm of the convergence test (INFINITY: an
+                              element inverted) */
+  double step;             /* length of the update that led here, 1 = full (0: the first
+                              iterate, the predictor's) */
+  int activated, released; /* nodes tied by that update; nodes released before this
+                              assembly */
+  int tied;                /* tied nodes now, both planes */
+  int plastic;             /* Gauss points flowing plastically from the committed state */
+  int node;                /* node of the largest residual, -1: a plane equation */
+} cell_newton_iterate;
+
 typedef enum { CELL_CON_POSITION, CELL_CON_ARC, CELL_CON_PROCESS } cell_con_kind;
 
 /* What the path-following constraints remember of the path (owned by the arc control):

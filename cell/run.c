@@ -51,6 +51,24 @@ static void monitor(void *ctx, const cell_step_event *ev)
   fflush(stdout);
 }
 
+/* --monitor newton: also one line per Newton iterate (PETSc's -snes_monitor): what the
+ * iterate's assembly shows, and what led to it. */
+static void newton_monitor(void *ctx, cell_stage_id stage, int inc, const cell_newton_iterate *it)
+{
+  (void)ctx;
+  static const char *const led[] = {[CELL_ITERATE_UPDATE] = "update",
+                                    [CELL_ITERATE_BACKTRACK] = "backtrack",
+                                    [CELL_ITERATE_RELEASE] = "release"};
+  printf("%-16s %5d  newton     it %2d  |r| %.3e  %-9s", cell_stage_name(stage), inc,
+         it->iteration, it->residual, led[it->kind]);
+  if (it->kind == CELL_ITERATE_RELEASE) printf("          tied -%-3d", it->released);
+  else printf(" s %.3f  tied +%-3d", it->step, it->activated);
+  printf("  tied %4d  plastic %6d  worst ", it->tied, it->plastic);
+  if (it->node >= 0) printf("node %d\n", it->node);
+  else printf("plane\n");
+  fflush(stdout);
+}
+
 /* The record of stage id, if the stage ended as intended (a stopped unloading has no
  * springback, a stopped ejection no residual contact ratios). */
 static const cell_stage_record *find_rec(const cell_stage_record *recs, int n, cell_stage_id id)
@@ -244,7 +262,8 @@ static int run_stage(run_ctx *c, const cell_stage_def *d, int *end)
   c->pc.stage = cell_stage_name(d->id);
   const cell_stage_hooks hk = {.t_run0 = c->t0, .progress = progress, .pctx = &c->pc,
                                .interrupted = poll_signals,
-                               .monitor = o->monitor ? monitor : NULL};
+                               .monitor = o->monitor ? monitor : NULL,
+                               .newton = o->monitor > 1 ? newton_monitor : NULL};
   int rc = cell_stage_run(c->md, d, &hk, r);
   if (c->pc.tty) fprintf(stderr, "\n");
   if (rc < 0 || cell_output_write_stage(o->out, c->mesh, r, c->order++))

@@ -13,6 +13,11 @@
 
 #include "scene.h"
 
+/* Newton's monitor (PETSc's SNESMonitorSet): called after every assembly of an iterate
+ * with what it shows (newton.h). */
+struct cell_newton_iterate;
+typedef void (*cell_newton_monitor_fn)(void *ctx, const struct cell_newton_iterate *it);
+
 typedef struct {
   double tol_force, tol_disp; /* scene: convergence on the residual; penetration ignored */
   int max_iterations;     /* scene: updates before the increment is given up */
@@ -35,6 +40,8 @@ typedef struct {
                                   increment scaled by dl / its growth, clamped to these */
   double process_nudge;   /* ... without a usable last increment: the plane moves this
                              much (in R) along the tangent */
+  cell_newton_monitor_fn monitor; /* not a policy: every iterate, if set (--monitor newton) */
+  void *mctx;
 } cell_newton_opts;
 
 /* The options of scene sc (the scene's keys, the fixed defaults for the rest). */

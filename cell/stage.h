@@ -132,6 +132,9 @@ typedef struct {
   void *ictx;
   cell_monitor_fn monitor;       /* every step decision */
   void *mctx;
+  /* every Newton iterate of increment inc (the one being tried) of stage */
+  void (*newton)(void *ctx, cell_stage_id stage, int inc, const cell_newton_iterate *it);
+  void *nctx;
 } cell_stage_hooks;
 
 /* Run stage def on model md from its committed state; fills record r (initialized by the

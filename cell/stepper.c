@@ -99,6 +99,13 @@ int cell_stepper_accept(cell_stepper *S, double travel, double dt, int iters, in
   return 0;
 }
 
+/* Newton's iterates, to the caller's monitor with the stage and the increment tried. */
+static void newton_seen(void *ctx, const cell_newton_iterate *it)
+{
+  const cell_stepper *S = ctx;
+  S->hk->newton(S->hk->nctx, S->def->id, S->inc + 1, it);
+}
+
 /* The stage's controls on the planes, the starting state recorded (row 0). */
 static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
                  const cell_stage_hooks *hk, cell_stage_record *r)
@@ -109,6 +116,12 @@ static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
   S->so = &def->step_opts;
   S->no = &def->newton_opts;
   S->hk = hk;
+  if (hk && hk->newton) {
+    S->no_seen = def->newton_opts;
+    S->no_seen.monitor = newton_seen;
+    S->no_seen.mctx = S;
+    S->no = &S->no_seen;
+  }
   S->r = r;
   S->p = def->driven;
   S->R = md->sc->radius;

@@ -1616,6 +1616,62 @@ static void test_monitor_report(void **state)
   cmd_free(&r);
 }
 
+/* --monitor=newton: the step decisions and, before each, one line per Newton iterate.  Each
+ * Newton solve starts at iteration 0; an accepted increment's last iterate is converged
+ * (|r| at most tol_force = 1e-8) and its iteration number is the accept line's count; a
+ * release or backtrack line adds no iteration (the same number as the line before it). */
+static void test_monitor_newton(void **state)
+{
+  tcase *t = *state;
+  char out[128];
+  path_in(t->dir, "monn.h5", out, sizeof out);
+  cmd c;
+  cmd_init(&c);
+  cmd_args(&c, bin(), "run", MINIMAL, "-o", out, TINY_SETS, "--set", "run.stages=compaction",
+           "--quiet", "--monitor=newton", (char *)NULL);
+  c.timeout = 30;
+  cmd_run(&c);
+  expect_status(&c, CELL_EXIT_OK);
+  int accepted = 0, newton = 0, bad = 0, last_it = -1, prev_it = -1;
+  double last_r = INFINITY;
+  for (const char *l = out_of(&c); *l;) {
+    const char *e = strchr(l, '\n');
+    size_t n = e ? (size_t)(e - l) : strlen(l);
+    char line[512], stage[32], kind[32], led[32];
+    snprintf(line, sizeof line, "%.*s", (int)(n < sizeof line ? n : sizeof line - 1), l);
+    int inc, it;
+    double r;
+    if (sscanf(line, "%31s %d %31s", stage, &inc, kind) != 3) {
+      bad++;
+    } else if (!strcmp(kind, "newton")) {
+      newton++;
+      if (sscanf(line, "%*s %*d newton it %d |r| %lf %31s", &it, &r, led) != 3) bad++;
+      else {
+        if (strcmp(led, "update") && strcmp(led, "backtrack") && strcmp(led, "release")) bad++;
+        if (strcmp(led, "update") && it != prev_it) bad++;           /* no new iteration */
+        if (!strcmp(led, "update") && it != 0 && it != prev_it + 1) bad++;
+        prev_it = last_it = it;
+        last_r = r;
+      }
+    } else if (!strcmp(kind, "accept") || !strcmp(kind, "landed")) {
+      accepted++;
+      const char *p = strstr(line, " iterations");
+      int its = -1;
+      while (p && p > line && p[-1] == ' ') p--;
+      while (p && p > line && p[-1] >= '0' && p[-1] <= '9') p--;
+      if (p) its = atoi(p);
+      if (!(last_r <= 1e-8) || its != last_it) bad++;
+      last_it = -1, last_r = INFINITY;
+    }
+    l += n + (e ? 1 : 0);
+  }
+  expect(&c, accepted > 0 && newton > accepted, "%d accepted increments, %d Newton lines",
+         accepted, newton);
+  expect(&c, bad == 0, "every line well formed and consistent (%d not)", bad);
+  finish(&c);
+  cmd_free(&c);
+}
+
 /* ---- main ------------------------------------------------------------------------------- */
 
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -1664,6 +1720,7 @@ int main(void)
       T(test_from_same_file_other_name),
       T(test_no_convergence),
       T(test_monitor_report),
+      T(test_monitor_newton),
       T(test_interrupt),
   };
   int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
