@@ -148,7 +148,7 @@ void cell_model_impose(cell_model *md)
     for (int k = 0; k < m->n_arc; k++) {
       if (!md->ct->tied[p][k]) continue;
       int d = 2 * m->arc[k] + pl->comp;
-      md->ut[d] = L - m->X[d]; /* exactly on the plane */
+      md->ut[d] = L - m->X[d] - md->pend[d]; /* on the plane, or its way still to go */
       md->route[d] = pl->control == BC_FORCE ? ndof + p : -1;
     }
   }
@@ -172,6 +172,8 @@ int cell_model_assemble(cell_model *md, int tangent)
   if (tangent) memset(md->Ax, 0, md->nnz * sizeof(double));
   md->step_factor = 1;
   md->upl_sum = 0;
+  const int pending = tangent && md->npend > 0;
+  if (pending) memset(md->rpend, 0, md->neq * sizeof(double));
   if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
   cell_elem_ctx ec = {.kind = md->kind, .fbar = 1, .element_damage = !md->sc->damage_point};
   ec.in.tangent = tangent;
@@ -217,6 +219,15 @@ int cell_model_assemble(cell_model *md, int tangent)
       if (r >= 0) md->rhs[r] += fe[i];
     }
     if (!tangent) continue;
+    if (pending)
+      for (int j = 0; j < 8; j++) {
+        const double pj = md->pend[dofs[j]];
+        if (pj == 0) continue;
+        for (int i = 0; i < 8; i++) {
+          int ri = md->route[dofs[i]];
+          if (ri >= 0) md->rpend[ri] += Ke[8 * i + j] * pj;
+        }
+      }
     for (int i = 0; i < 8; i++) {
       int ri = md->route[dofs[i]];
       if (ri < 0) continue;
@@ -252,6 +263,38 @@ int cell_model_assemble(cell_model *md, int tangent)
   md->n_assembly++;
   md->t_assembly += cell_clock() - t0;
   return status;
+}
+
+/* ---- newly tied nodes -------------------------------------------------------------------- */
+
+void cell_model_pend_clear(cell_model *md)
+{
+  if (md->npend) memset(md->pend, 0, md->ndof * sizeof(double));
+  md->npend = 0;
+}
+
+void cell_model_pend_new_ties(cell_model *md)
+{
+  const cell_mesh *m = md->m;
+  for (int p = 0; p < 2; p++) {
+    if (md->pl[p].control == BC_ABSENT) continue;
+    const double L = bc_plane_position(&md->pl[p]);
+    for (int k = 0; k < m->n_arc; k++)
+      if (md->ct->tied[p][k] && !md->tied_was[p][k]) {
+        const int d = 2 * m->arc[k] + md->pl[p].comp;
+        md->pend[d] = L - m->X[d] - md->ut[d];
+        if (md->pend[d] != 0) md->npend++;
+      }
+  }
+}
+
+void cell_model_pend_scale(cell_model *md, double s)
+{
+  md->npend = 0;
+  for (int d = 0; d < md->ndof; d++) {
+    md->pend[d] = md->pend_prev[d] * (1 - s);
+    if (md->pend[d] != 0) md->npend++;
+  }
 }
 
 /* ---- products over the live equations ------------------------------------------------ */

@@ -84,8 +84,8 @@ static int tangent_predictor(cell_model *md, const double W_target[2], const cel
 
 /* The first iterate of position control: the position-controlled planes at their targets,
  * the rest extrapolated from the last committed increment (extrap times it; with nothing
- * to extrapolate, the tangent predictor); nodes pushed through a plane by the prescribed
- * motion tied before the first assembly, on the predictor's positions. */
+ * to extrapolate, the tangent predictor); nodes pushed through a plane by the predictor
+ * tied before the first assembly, their way onto it left to the first update (newton.c). */
 static int position_begin(const cell_constraint *c, cell_model *md, const cell_newton_opts *o,
                           int *cycled)
 {
@@ -100,8 +100,11 @@ static int position_begin(const cell_constraint *c, cell_model *md, const cell_n
     if (md->pl[p].control == BC_FORCE) md->pl[p].W = md->W_c[p] + c->extrap * md->dW[p];
   if (c->extrap == 0) CW_CALL(tangent_predictor(md, c->W_target, o));
   cell_model_impose(md);
-  for (int p = 0; p < 2; p++)
+  for (int p = 0; p < 2; p++) {
+    memcpy(md->tied_was[p], md->ct->tied[p], md->m->n_arc);
     bc_activate(md->ct, p, &md->pl[p], md->x, gap_tol, o->max_toggles, cycled);
+  }
+  cell_model_pend_new_ties(md);
   cell_model_impose(md);
   return 0;
 }
@@ -213,6 +216,9 @@ static int solve_residual(cell_model *md, const cell_newton_opts *o, double rn, 
                           cell_newton_reason *why)
 {
   for (int k = 0; k < md->neq; k++) md->rhs[k] = -md->rhs[k];
+  /* the newly tied nodes' way onto their planes: K_ff x_f = -(r_f + K_fc pend_c) */
+  if (md->npend)
+    for (int k = 0; k < md->neq; k++) md->rhs[k] -= md->rpend[k];
   /* inexact Newton: the linear solve need only be accurate relative to the current
    * residual (forcing term 0.1 rn, at most 1e-2): superlinear convergence, and GMRES
    * on an old factorization stays short */

@@ -109,6 +109,8 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
   CW_CALLOC(md->du, ndof);
   CW_CALLOC(md->u_prev, ndof);
   CW_CALLOC(md->route_prev, ndof);
+  CW_CALLOC(md->pend, ndof);
+  CW_CALLOC(md->pend_prev, ndof);
   CW_CALLOC(md->fint, ndof);
   CW_CALLOC(md->x, ndof);
   CW_CALLOC(md->route, ndof);
@@ -125,6 +127,7 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
     CW_CALLOC(md->tied_c[p2], m->n_arc);
     CW_CALLOC(md->lambda[p2], m->n_arc);
     CW_CALLOC(md->tied_prev[p2], m->n_arc);
+    CW_CALLOC(md->tied_was[p2], m->n_arc);
   }
   md->pl[BC_TOP] = (bc_plane){.comp = 1, .pos0 = sc->radius, .control = BC_ABSENT, .unilateral = 1};
   md->pl[BC_SIDE] = (bc_plane){.comp = 0, .pos0 = sc->radius, .control = BC_ABSENT, .unilateral = 1};
@@ -134,6 +137,7 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
   CW_CALLOC(md->dz, md->neq);
   for (int k = 0; k < 4; k++) CW_CALLOC(md->work[k], md->neq);
   CW_CALLOC(md->gupl, md->neq);
+  CW_CALLOC(md->rpend, md->neq);
 
   /* CHOLMOD where the tangent is symmetric: Hencky elasticity without plasticity or
    * damage has a potential, and the F-bar form used is variational; otherwise LU. */
@@ -160,6 +164,9 @@ void cell_model_destroy(cell_model **pmd)
   free(md->du);
   free(md->u_prev);
   free(md->route_prev);
+  free(md->pend);
+  free(md->pend_prev);
+  free(md->rpend);
   free(md->fint);
   free(md->x);
   free(md->route);
@@ -173,6 +180,7 @@ void cell_model_destroy(cell_model **pmd)
     free(md->tied_c[p]);
     free(md->lambda[p]);
     free(md->tied_prev[p]);
+    free(md->tied_was[p]);
   }
   free(md->Ap);
   free(md->Ai);
@@ -243,6 +251,7 @@ int cell_model_commit(cell_model *md, double dt)
 
 void cell_model_revert(cell_model *md)
 {
+  cell_model_pend_clear(md);
   for (int p = 0; p < 2; p++) {
     md->pl[p].W = md->W_c[p];
     memcpy(md->ct->tied[p], md->tied_c[p], md->m->n_arc);

@@ -64,6 +64,12 @@ typedef struct cell_model {
   double *fint;             /* [ndof] internal force of the trial */
   double *x;                /* [ndof] current coordinates of the trial */
   int *route;               /* [ndof] equation of each dof, -1 prescribed */
+  double *pend;             /* [ndof] a newly tied node's normal dof: its way onto the plane,
+                               still to go (0 for every other dof; see newton.c) */
+  double *pend_prev;        /* [ndof] ... at the iterate an update starts from */
+  int npend;                /* dofs with a way to go */
+  double *rpend;            /* [neq] K(:, pending) pend, assembled with the tangent */
+  unsigned char *tied_was[2]; /* [n_arc] scratch: the contact set before an activation */
   double *lambda[2];        /* [n_arc] contact forces */
   double step_factor;       /* smallest material suggestion of the last assembly */
   double dt;                /* pseudo-time increment of the increment being solved */

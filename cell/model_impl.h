@@ -12,6 +12,16 @@ int cell_model_build_pattern(cell_model *md);
 /* The plane equation is live when the plane is force controlled and carries a node. */
 int cell_model_plane_live(const cell_model *md, int p);
 
+/* Newly tied nodes are not projected onto their plane: the projection would be a jump of
+ * one node alone (newton.c).  Their normal dof is prescribed with the way to the plane
+ * still to go (md->pend), and the next update takes it, with the body's response
+ * K(:, pending) pend (md->rpend) on its right-hand side.  pend_new_ties gives every node
+ * tied since md->tied_was its way (call before cell_model_impose); pend_scale sets the
+ * ways left after an update of length s from md->pend_prev; pend_clear forgets them. */
+void cell_model_pend_new_ties(cell_model *md);
+void cell_model_pend_scale(cell_model *md, double s);
+void cell_model_pend_clear(cell_model *md);
+
 /* Dot product over the live equations (free dofs and live planes). */
 double cell_model_live_dot(const cell_model *md, const double *a, const double *b);
 

@@ -122,6 +122,7 @@ static void remember_point(cell_model *md, iterate *it)
 {
   memcpy(md->u_prev, md->ut, md->ndof * sizeof(double));
   memcpy(md->route_prev, md->route, md->ndof * sizeof(int));
+  memcpy(md->pend_prev, md->pend, md->ndof * sizeof(double));
   for (int p = 0; p < 2; p++) {
     it->W[p] = md->pl[p].W;
     it->live[p] = cell_model_plane_live(md, p);
@@ -138,6 +139,7 @@ static void step_back(cell_model *md, double s, const iterate *it)
     md->pl[p].W = it->W[p] + (it->live[p] ? s * md->dz[md->ndof + p] : 0);
     memcpy(md->ct->tied[p], md->tied_prev[p], md->m->n_arc);
   }
+  cell_model_pend_scale(md, s);
   cell_model_impose(md);
 }
 
@@ -170,7 +172,12 @@ static int finish(cell_newton_result *res, cell_newton_reason why, const cell_ne
 /* ---- Newton ------------------------------------------------------------------------------- */
 
 /* Newton on the displacements with an active set: after every update, free nodes that
- * penetrate are tied (projected onto the plane, so no node ever penetrates); once an
+ * penetrate are tied, and the next update takes each onto its plane with the body's
+ * linear response (cell_model_pend_new_ties: projecting the node at once would move it
+ * alone, by its penetration, and strain the elements around it by percents -- a residual
+ * of the force scale's order in the next iterate, which the tangent of that distorted
+ * state then chases); an increment converges only with every tied node on its plane, so
+ * no converged state penetrates.  Once an
  * iterate is nearly in equilibrium (relative residual below tol_release), tied nodes of
  * unilateral planes whose contact force is tensile are released: the contact forces of an
  * iterate far from equilibrium say little, and acting on them makes the set chatter.  Each
@@ -197,6 +204,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   md->dt = c->dt;
   md->track_upl = md->damage_on; /* the fracture-process increment, for path following */
   bc_contact_new_increment(md->ct);
+  cell_model_pend_clear(md);
   int cycled = 0;
   cell_con_work w = {0};
   cell_newton_reason why;
@@ -235,7 +243,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     tries = 0;
     const int test = !(pr->predictor_iterate && first);
     int released = 0;
-    for (int p = 0; p < 2 && rn <= o->tol_release && test; p++) {
+    for (int p = 0; p < 2 && rn <= o->tol_release && test && !md->npend; p++) {
       if (!md->pl[p].unilateral) continue;
       bc_contact_forces(md->ct, p, &md->pl[p], md->fint, md->lambda[p]);
       released += bc_release(md->ct, p, &md->pl[p], md->lambda[p], o->tol_force * fs,
@@ -243,18 +251,22 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     }
     if (released) {
       shown = (cell_newton_iterate){.kind = CELL_ITERATE_RELEASE, .released = released};
+      r0 = -1;
       cell_model_impose(md);
       if (pr->load_plane && !cell_model_plane_live(md, c->plane))
         return finish(res, CELL_NEWTON_NO_DRIVE, o);
       continue;
     }
-    if (r0 < 0) r0 = rn;
-    if (test && rn <= o->tol_force) return finish(res, CELL_NEWTON_CONVERGED, o);
+    /* the blow-up guard's reference: the first iterate since the contact set last
+     * changed with every tied node on its plane (before, the residual leaves out the way
+     * still to go: at a first contact it is 0; after, the problem is another one) */
+    if (r0 < 0 && !md->npend) r0 = rn;
+    if (test && rn <= o->tol_force && !md->npend) return finish(res, CELL_NEWTON_CONVERGED, o);
     if (res->iterations >= o->max_iterations) {
       res->ratio = rn / o->tol_force;
       return finish(res, CELL_NEWTON_MAX_IT, o);
     }
-    if (pr->blowup_guard && rn > o->blowup * fmax(r0, o->tol_force)) {
+    if (pr->blowup_guard && r0 >= 0 && rn > o->blowup * fmax(r0, o->tol_force)) {
       res->ratio = rn / fmax(r0, o->tol_force);
       return finish(res, CELL_NEWTON_BLOWUP, o);
     }
@@ -281,12 +293,16 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       if (md->route[d] == d) md->ut[d] += s * md->dz[d];
     for (int p = 0; p < 2; p++)
       if (from.live[p]) md->pl[p].W += s * md->dz[md->ndof + p];
+    cell_model_pend_scale(md, s);
     cell_model_impose(md);
     int activated = 0;
-    for (int p = 0; p < 2; p++)
+    for (int p = 0; p < 2; p++) {
+      memcpy(md->tied_was[p], md->ct->tied[p], md->m->n_arc);
       activated += bc_activate(md->ct, p, &md->pl[p], md->x, gap_tol, o->max_toggles, &cycled);
+    }
+    if (activated) cell_model_pend_new_ties(md);
     cell_model_impose(md);
-    if (activated) merit_prev = INFINITY;
+    if (activated) merit_prev = INFINITY, r0 = -1;
     shown = (cell_newton_iterate){.kind = CELL_ITERATE_UPDATE, .step = s, .activated = activated};
     first = 0;
   }

@@ -3,7 +3,8 @@
  *
  * The unknowns are the nodal displacements and the live plane displacements (model.h).
  * Newton itself is generic: assemble, test, solve, update with an active contact set
- * (nodes that penetrate are tied, tensile ones released on nearly equilibrated iterates),
+ * (nodes that penetrate are tied and taken onto the plane by the next update, tensile ones
+ * released on nearly equilibrated iterates),
  * backtracking, mechanism tracking.  What closes the system is the constraint, the OpenSees
  * StaticIntegrator idea (newStep: the predictor; update: the corrector):
  *  - POSITION: the planes under position control move to W_target (displacement control);

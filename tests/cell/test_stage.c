@@ -258,25 +258,30 @@ static void count_event(void *ctx, const cell_step_event *ev)
   }
 }
 
-/* A life at N = 24 with G = 0.002 that reaches crack jumps, the arc past the probe's peak,
- * its return to displacement control and a crack-tip failure: every increment, cut and
- * switch the stage counts is one monitor event, and one END per stage. */
-static void test_monitor_account(void **state)
+/* Two lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
+ * its return to displacement control and crack-tip failures (G = 0.006 with the crack
+ * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip):
+ * every increment, cut and switch the stage counts is one monitor event, and one END per
+ * stage. */
+static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
 {
-  (void)state;
   cell_scene s;
   cell_scene_defaults(&s);
   s.hoop_elements = 24;
-  s.G_over = 0.002;
+  s.G_over = G;
+  s.crack_jumps = crack_jumps;
   s.probe_drop = 0.001;
   cell_mesh *m;
   cell_model *md;
   assert_int_equal(cell_mesh_create(&s, &m), 0);
   assert_int_equal(cell_model_create(&s, m, &md), 0);
   const cell_stage_id ids[] = {CELL_STAGE_COMPACTION, CELL_STAGE_UNLOADING, CELL_STAGE_EJECTION,
-                               CELL_STAGE_PROBE_NORMAL};
-  int total[CELL_COUNT_N] = {0};
+                               CELL_STAGE_PROBE_NORMAL, CELL_STAGE_PROBE_TRANSVERSE};
+  cell_checkpoint ejected;
+  memset(&ejected, 0, sizeof ejected);
   for (size_t i = 0; i < sizeof ids / sizeof ids[0]; i++) {
+    /* both probes start from the ejected state, as in a run */
+    if (ids[i] == CELL_STAGE_PROBE_TRANSVERSE) assert_int_equal(cell_model_load(md, &ejected), 0);
     cell_stage_def d;
     assert_int_equal(cell_stage_define(&s, ids[i], &d), 0);
     cell_stage_record r;
@@ -299,14 +304,25 @@ static void test_monitor_account(void **state)
     assert_int_equal(r.status, 0);
     assert_true(r.end > CELL_REASON_NONE);
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
+    if (ids[i] == CELL_STAGE_EJECTION) assert_int_equal(cell_model_save(md, &ejected), 0);
     cell_record_free(&r);
   }
-  /* the scene reaches what the test is about */
-  assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
-  assert_true(total[CELL_COUNT_TO_ARC] > 0);
-  assert_true(total[CELL_COUNT_CRACK_TIP] > 0);
+  cell_checkpoint_free(&ejected);
   cell_model_destroy(&md);
   cell_mesh_destroy(&m);
+}
+
+static void test_monitor_account(void **state)
+{
+  (void)state;
+  int total[CELL_COUNT_N] = {0};
+  account_life(0.006, 200, total);
+  account_life(0.002, 0, total);
+  /* the scenes reach what the test is about */
+  assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
+  assert_true(total[CELL_COUNT_TO_ARC] > 0);
+  assert_true(total[CELL_COUNT_TO_DISPLACEMENT] > 0);
+  assert_true(total[CELL_COUNT_CRACK_TIP] > 0);
 }
 
 int main(void)

@@ -115,7 +115,7 @@ static void validation_scene(cell_scene *s, cw_kind kind, cell_cohesion coh)
   s->n_stages = 2;
   s->stages[0] = CELL_STAGE_COMPACTION;
   s->stages[1] = CELL_STAGE_UNLOADING;
-  s->target_iterations = 6; /* as studies/contact-validation*.ini: smaller compaction steps */
+  s->target_iterations = 3; /* as studies/contact-validation*.ini: step-converged profiles */
   snprintf(s->path, sizeof(s->path), "test_validate");
 }
 
@@ -435,9 +435,13 @@ static void test_cohesionless_cylinder(void **state)
   vrun *r = calloc(1, sizeof(*r));
   assert_non_null(r);
   run_cell(r, CW_PLANE_STRAIN, CELL_COHESIONLESS);
-  /* c: 0.03 a0 at P/P0 >= 0.25, 0.08 at 0.1 (ill conditioned), load 0.05 at 0.1;
-   * RMS 0.12; M&J beats Hertz at P/P0 = 0.75, 0.5 */
-  check_cohesionless(r, 0.03, 0.08, 0.05, 0.12, 2);
+  /* c: 0.04 a0 at P/P0 >= 0.25, 0.08 at 0.1 (ill conditioned), load 0.05 at 0.1;
+   * RMS 0.12; M&J beats Hertz at P/P0 = 0.75, 0.5.  Step-converged (fixed compaction
+   * steps of 5e-4 R, N = 120) the FE c exceeds M&J's by 0.033 a0 at P/P0 = 0.25 (0.002 at
+   * 0.75 and 0.5): the 0.03 this test once held was met by target_iterations = 6's step
+   * error, which made the loaded pressure scatter by RMS 0.13-0.15 against M&J where the
+   * converged scatter is 0.05-0.07 */
+  check_cohesionless(r, 0.04, 0.08, 0.05, 0.12, 2);
   free_run(r);
   free(r);
 }
