@@ -242,7 +242,7 @@ static int info_stage(const char *file, hid_t f, const cell_out_stage *e, int js
   cell_out_table t = {0};
   char *status = NULL, *reason = NULL, *end = NULL, b[32];
   int iv[5] = {0}, cnt[CELL_COUNT_N] = {0}, has_cnt = 0, any = 0;
-  double tv[4] = {0};
+  double tv[4] = {0}, shares = NAN;
   TRY(cell_out_open_stage(file, f, e->name, &g));
   TRY(cell_h5_read_str(file, g, "status", &status));
   TRY(cell_h5_read_str(file, g, "reason", &reason));
@@ -254,6 +254,9 @@ static int info_stage(const char *file, hid_t f, const cell_out_stage *e, int js
     has_cnt = 1;
     any |= cnt[c] != 0;
   }
+  /* files written before issue 12 do not say: null */
+  if (H5Aexists(g, "crack_tip_shares") > 0)
+    TRY(cell_h5_read_double(file, g, "crack_tip_shares", &shares));
   for (int i = 0; i < 5; i++) TRY(cell_h5_read_int(file, g, STAGE_INTS[i], &iv[i]));
   for (int i = 0; i < 4; i++) TRY(cell_h5_read_double(file, g, STAGE_TIMES[i], &tv[i]));
   TRY(cell_out_read_history(file, g, &t));
@@ -278,6 +281,9 @@ static int info_stage(const char *file, hid_t f, const cell_out_stage *e, int js
     for (int c = 0; has_cnt && c < CELL_COUNT_N; c++)
       fprintf(o, "%s\"%s\": %d%s", c ? ", " : "{", cell_step_count_name((cell_step_count)c),
               cnt[c], c == CELL_COUNT_N - 1 ? "}" : "");
+    fputs(", \"crack_tip_shares\": ", o);
+    if (isfinite(shares)) json_num(o, shares);
+    else fputs("null", o);
     for (int i = 0; i < 5; i++) fprintf(o, ", \"%s\": %d", STAGE_INTS[i], iv[i]);
     for (int i = 0; i < 4; i++) {
       fprintf(o, ", \"%s\": ", STAGE_TIMES[i]);
@@ -305,6 +311,8 @@ static int info_stage(const char *file, hid_t f, const cell_out_stage *e, int js
       fputs("      stepper:", o);
       for (int c = 0; c < CELL_COUNT_N; c++)
         fprintf(o, "%s %d %s", c ? "," : "", cnt[c], cell_step_count_name((cell_step_count)c));
+      if (cnt[CELL_COUNT_CRACK_TIP] > 0 && isfinite(shares))
+        fprintf(o, " (removing %.3g element shares of fracture energy)", shares);
       fputs("\n", o);
     }
     if (last) {

@@ -1,5 +1,6 @@
 /* output_read.c -- reading an output file back into records and checkpoints (restarts,
  * the results of a restarted run; see output.h). */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -140,6 +141,9 @@ static int read_stage(const char *path, const char *stage, cell_stage_record *r)
     const char *cn = cell_step_count_name((cell_step_count)c);
     if (H5Aexists(g, cn) > 0) TRY(cell_h5_read_int(path, g, cn, &r->counts[c]));
   }
+  r->tip_shares = NAN;
+  if (H5Aexists(g, "crack_tip_shares") > 0)
+    TRY(cell_h5_read_double(path, g, "crack_tip_shares", &r->tip_shares));
   TRY(cell_h5_read_int(path, g, "increments", &r->increments));
   TRY(cell_h5_read_int(path, g, "iterations", &r->iterations));
   TRY(cell_h5_read_int(path, g, "cuts", &r->cuts));

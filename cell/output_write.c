@@ -230,6 +230,8 @@ static int write_stage_group(const char *file, hid_t g, const cell_mesh *m,
   TRY(cell_h5_attr_str(file, g, "end", cell_stage_reason_name((cell_stage_reason)r->end)));
   for (int c = 0; c < CELL_COUNT_N; c++)
     TRY(cell_h5_attr_int(file, g, cell_step_count_name((cell_step_count)c), r->counts[c]));
+  /* a stage copied from a file that does not say keeps not saying (never a NaN) */
+  if (isfinite(r->tip_shares)) TRY(cell_h5_attr_double(file, g, "crack_tip_shares", r->tip_shares));
   TRY(cell_h5_attr_int(file, g, "order", order));
   TRY(cell_h5_attr_int(file, g, "increments", r->increments));
   TRY(cell_h5_attr_int(file, g, "iterations", r->iterations));

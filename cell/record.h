@@ -112,6 +112,10 @@ typedef struct {
   int end;                   /* ... as a cell_stage_reason (stage.h); 0 when unknown (read
                                 from a file that does not say) */
   int counts[CELL_COUNT_N];  /* what the stepper did */
+  double tip_shares;         /* the fracture energy the crack-tip failures removed, in element
+                                shares: the sum of 1 - D over the elements they failed (an
+                                element's share is G times its crack area); NAN when unknown
+                                (read from a file that does not say) */
   int nrow, cap;
   double *rows;              /* [nrow][CELL_H_NCOL] */
   int n_arc;

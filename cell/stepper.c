@@ -155,6 +155,7 @@ static int finish(cell_stepper *S, const cell_ls_stats *ls0, double t_asm0, doub
   cell_stage_record *r = S->r;
   S->end.tips = S->count[CELL_COUNT_CRACK_TIP];
   S->end.tips_lost = S->tips_lost;
+  r->tip_shares = S->tips_lost;
   r->status = cell_stage_reason_stopped(S->end.reason);
   r->end = S->end.reason;
   cell_stage_end_text(&S->end, r->reason, sizeof r->reason);

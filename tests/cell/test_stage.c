@@ -303,6 +303,15 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
     }
     assert_int_equal(r.status, 0);
     assert_true(r.end > CELL_REASON_NONE);
+    /* the fracture energy the crack-tip failures removed: 1 - D of each, and a crack tip
+     * fails at D >= tip_damage */
+    const int tips = r.counts[CELL_COUNT_CRACK_TIP];
+    if (!(tips == 0 ? r.tip_shares == 0
+                    : r.tip_shares > 0 && r.tip_shares <= (1 - s.tip_damage) * tips)) {
+      print_error("%s: %d crack tips removing %g element shares\n", cell_stage_name(ids[i]),
+                  tips, r.tip_shares);
+      fail();
+    }
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
     if (ids[i] == CELL_STAGE_EJECTION) assert_int_equal(cell_model_save(md, &ejected), 0);
     cell_record_free(&r);
