@@ -7,7 +7,8 @@
  * analyses, time in assembly, factorization and solves, wall time, peak memory, and for
  * the Hertz cases the errors in the contact size and in the pressure profile.  The speed
  * unit is one CHOLMOD factorization of the elastic tangent of the case's own mesh, timed
- * in this process after the case (cell_model_factor_unit): wall times in that unit
+ * in this process before and after the case (cell_model_factor_unit; the mean, and a
+ * warning when the two differ by more than 20 %): wall times in that unit
  * ("factorization-equivalents") compare across meshes and across loads of a shared
  * machine, where seconds do not (issue 12).
  * A timing is never a test: this is the place for them.
@@ -64,27 +65,44 @@ static int run_child(const bench_case *c, const char *out, double *wall, long *m
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/* The speed unit (issue 12) of case c: one CHOLMOD factorization of the elastic tangent
+ * of its mesh, timed now, in this process, on this machine's present load; 0 if the
+ * scene or the mesh fails.  *nnode: the mesh's nodes. */
+static double case_unit(const bench_case *c, int *nnode)
+{
+  cell_scene sc;
+  int nsets = 0;
+  while (nsets < 12 && c->sets[nsets]) nsets++;
+  *nnode = 0;
+  if (cell_scene_load(&sc, c->scene, nsets, (char **)c->sets)) return 0;
+  cell_mesh *m = NULL;
+  double unit = 0;
+  if (!cell_mesh_create(&sc, &m)) {
+    *nnode = m->nnode;
+    if (cell_model_factor_unit(&sc, m, 7, &unit)) unit = 0;
+  }
+  cell_mesh_destroy(&m);
+  return unit;
+}
+
+/* unit0, unit1: the unit timed before and after the case.  Their mean is the unit; a
+ * difference of more than 20 % says the machine's load changed during the case. */
 static void print_case(const bench_case *c, const char *out, int rc, double wall, long rss,
-                       int hertz)
+                       int hertz, double unit0)
 {
   cell_scene sc;
   int nsets = 0;
   while (nsets < 12 && c->sets[nsets]) nsets++;
   if (cell_scene_load(&sc, c->scene, nsets, (char **)c->sets)) return;
-  cell_mesh *m = NULL;
   int nnode = 0;
-  double unit = 0;
-  if (!cell_mesh_create(&sc, &m)) {
-    nnode = m->nnode;
-    if (cell_model_factor_unit(&sc, m, 7, &unit)) unit = 0;
-  }
-  /* the speed unit (issue 12): one CHOLMOD factorization of the elastic tangent of this
-   * mesh, timed now, in this process, on this machine's present load */
+  const double unit1 = case_unit(c, &nnode);
+  const double unit = unit0 > 0 && unit1 > 0 ? 0.5 * (unit0 + unit1) : 0;
   printf("\n%s  (exit %d, %d dofs, peak memory %.0f MB)\n", c->name, rc, 2 * nnode,
          rss / 1024.0);
   printf("  wall %.1f s = %.0f factorization-equivalents (one CHOLMOD factorization of the "
-         "elastic tangent: %.2f ms)\n",
-         wall, unit > 0 ? wall / unit : NAN, 1e3 * unit);
+         "elastic tangent: %.2f ms; %.2f before the case, %.2f after%s)\n",
+         wall, unit > 0 ? wall / unit : NAN, 1e3 * unit, 1e3 * unit0, 1e3 * unit1,
+         unit > 0 && fabs(unit1 - unit0) > 0.2 * unit ? ": the load changed" : "");
   printf("  %-17s %6s %7s %6s %5s %5s %4s %8s %8s %8s %8s %7s  %s\n", "stage", "incr", "newton",
          "median", "cuts", "fact", "sym", "assemb s", "factor s", "solve s", "wall s", "f-eq",
          "status");
@@ -112,7 +130,6 @@ static void print_case(const bench_case *c, const char *out, int rc, double wall
     }
     cell_record_free(&r);
   }
-  cell_mesh_destroy(&m);
 }
 
 int cell_bench_main(int argc, char **argv)
@@ -184,8 +201,10 @@ int cell_bench_main(int argc, char **argv)
       snprintf(out, sizeof out, "%s/%s-%d.h5", dir, groups[g].name, i);
       double wall = 0;
       long rss = 0;
+      int nn;
+      const double unit0 = case_unit(&groups[g].cases[i], &nn);
       int rc = run_child(&groups[g].cases[i], out, &wall, &rss);
-      print_case(&groups[g].cases[i], out, rc, wall, rss, groups[g].hertz);
+      print_case(&groups[g].cases[i], out, rc, wall, rss, groups[g].hertz, unit0);
       fflush(stdout);
     }
   }
