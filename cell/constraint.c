@@ -64,7 +64,8 @@ static int tangent_predictor(cell_model *md, const double W_target[2], const cel
   }
   if (ok) {
     for (int k = 0; k < md->neq; k++) b[k] = -(rc[k] + (md->rhs[k] - rc[k]) / delta);
-    e = cell_linsolve_system(md->ls, md->Ax, b, md->dz, o->krylov_rtol, o->krylov_maxit);
+    const cell_ls_policy pol = {o->krylov_rtol, o->krylov_maxit, o->krylov_refresh};
+    e = cell_linsolve_system(md->ls, md->Ax, b, md->dz, &pol);
     if (e < 0) return e;
     ok = e == CELL_LS_OK;
   }
@@ -223,7 +224,8 @@ static int solve_residual(cell_model *md, const cell_newton_opts *o, double rn, 
    * residual (forcing term 0.1 rn, at most 1e-2): superlinear convergence, and GMRES
    * on an old factorization stays short */
   double eta = fmin(o->forcing_max, fmax(o->krylov_rtol, o->forcing * rn));
-  int rc = cell_linsolve_system(md->ls, md->Ax, md->rhs, x, eta, o->krylov_maxit);
+  const cell_ls_policy pol = {eta, o->krylov_maxit, o->krylov_refresh};
+  int rc = cell_linsolve_system(md->ls, md->Ax, md->rhs, x, &pol);
   if (rc < 0) return rc;
   if (rc == CELL_LS_SINGULAR) *why = CELL_NEWTON_SINGULAR;
   return 0;
@@ -242,7 +244,8 @@ int cell_con_direction(const cell_constraint *c, cell_model *md, const cell_newt
   double *zF = md->work[0], *zr = md->work[1], *Dz = md->work[2], *eF = md->work[3];
   memset(eF, 0, neq * sizeof(double));
   eF[md->ndof + c->plane] = -1;
-  int rc = cell_linsolve_system(md->ls, md->Ax, eF, zF, o->krylov_rtol, o->krylov_maxit);
+  const cell_ls_policy pol = {o->krylov_rtol, o->krylov_maxit, o->krylov_refresh};
+  int rc = cell_linsolve_system(md->ls, md->Ax, eF, zF, &pol);
   if (rc < 0) return rc;
   if (rc == CELL_LS_SINGULAR) {
     *why = CELL_NEWTON_SINGULAR;

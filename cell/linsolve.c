@@ -1,4 +1,16 @@
-/* linsolve.c -- UMFPACK / CHOLMOD behind one small interface (see linsolve.h). */
+/* linsolve.c -- UMFPACK / CHOLMOD behind one small interface (see linsolve.h).
+ *
+ * Why LDLT (the default for plastic scenes): the plastic tangent is unsymmetric only
+ * slightly (1.8e-3 of its largest entry at N = 360: the yield function is written in the
+ * Cauchy stress, and the F-bar term), and indefinite at some points in compaction
+ * (perfect plasticity under compressive stress).  GMRES preconditioned by an LDL'
+ * factorization of its symmetric part solves it in a few iterations, and both the
+ * factorization and the triangular solves are cheaper than UMFPACK's: a perf profile of
+ * the default compaction (N = 360) on UMFPACK spent 45 % of the run in UMFPACK's
+ * triangular solves inside GMRES.  Simplicial LDL' rather than supernodal Cholesky: it
+ * needs no positive definiteness (a shifted Cholesky needed 1-5 extra factorizations at
+ * 90 of 807 iterations, and was slower overall).  Measured, compaction to RD 0.90 at
+ * N = 360, both runs side by side: 42.6 s on UMFPACK, 23.4 s on LDLT. */
 #include "linsolve.h"
 
 #include <cholmod.h>
@@ -30,6 +42,9 @@ struct cell_linsolve {
   int have_factor;   /* a factorization (of some earlier matrix) exists */
   cell_gmres *gm;
   cell_ls_stats st;
+  /* LDLT: the symmetric part's values and, for each entry, the position of its transpose */
+  double *Sx;
+  int *T;
 };
 
 double cell_clock(void)
@@ -54,10 +69,32 @@ int cell_linsolve_create(int n, const int *Ap, const int *Ai, cell_ls_kind kind,
    * value structure: AMD on A + A' and diagonal pivoting preference, instead of the
    * unsymmetric COLAMD strategy (several times less fill here) */
   ls->control[UMFPACK_STRATEGY] = UMFPACK_STRATEGY_SYMMETRIC;
-  if (kind == CELL_LS_CHOLMOD) {
+  if (kind == CELL_LS_LDLT) {
+    const int nz = Ap[n];
+    CW_CALLOC(ls->Sx, nz);
+    CW_CALLOC(ls->T, nz);
+    for (int j = 0; j < n; j++)
+      for (int k = Ap[j]; k < Ap[j + 1]; k++) {
+        const int i = Ai[k];
+        int lo = Ap[i], hi = Ap[i + 1] - 1, pos = -1;
+        while (lo <= hi && pos < 0) {
+          int mid = (lo + hi) / 2;
+          if (Ai[mid] == j) pos = mid;
+          else if (Ai[mid] < j) lo = mid + 1;
+          else hi = mid - 1;
+        }
+        if (pos < 0) return CW_ERROR(CW_ERR_INTERNAL, "LDLT needs a symmetric pattern");
+        ls->T[k] = pos;
+      }
+  }
+  if (kind == CELL_LS_CHOLMOD || kind == CELL_LS_LDLT) {
     cholmod_start(&ls->cc);
     ls->cc_started = 1;
     ls->cc.print = 0;
+    if (kind == CELL_LS_LDLT) { /* simplicial LDL': no positive definiteness needed */
+      ls->cc.supernodal = CHOLMOD_SIMPLICIAL;
+      ls->cc.final_ll = 0;
+    }
     /* The wrapper of our arrays: upper triangle used, lower ignored (stype = 1). */
     ls->A.nrow = ls->A.ncol = n;
     ls->A.nzmax = Ap[n];
@@ -92,6 +129,8 @@ void cell_linsolve_destroy(cell_linsolve **pls)
   free_factors(ls);
   if (ls->cc_started) cholmod_finish(&ls->cc);
   cell_gmres_destroy(&ls->gm);
+  free(ls->Sx);
+  free(ls->T);
   free(ls);
   *pls = NULL;
 }
@@ -142,6 +181,15 @@ static int factor_cholmod(cell_linsolve *ls, const double *Ax)
 
 int cell_linsolve_factor(cell_linsolve *ls, const double *Ax)
 {
+  if (ls->kind == CELL_LS_LDLT) {
+    for (int k = 0; k < ls->Ap[ls->n]; k++) ls->Sx[k] = 0.5 * (Ax[k] + Ax[ls->T[k]]);
+    int rc = factor_cholmod(ls, ls->Sx);
+    if (rc != CELL_LS_SINGULAR) {
+      ls->use_lu = 0;
+      return rc;
+    }
+    /* a zero pivot of the symmetric part: LU of the matrix itself */
+  }
   if (ls->kind == CELL_LS_CHOLMOD && ls->chol_failures < 3) {
     int rc = factor_cholmod(ls, Ax);
     if (rc != CELL_LS_SINGULAR) {
@@ -197,18 +245,35 @@ static int prec_apply(void *ctx, const double *v, double *z)
   return cell_linsolve_solve((cell_linsolve *)ctx, v, z);
 }
 
-int cell_linsolve_system(cell_linsolve *ls, const double *Ax, const double *b, double *x,
-                         double rtol, int maxit)
+/* GMRES on the last factorization: 0 solved (a long solve marks the factorization
+ * stale), 1 not solved, negative on error. */
+static int krylov(cell_linsolve *ls, const double *Ax, const double *b, double *x,
+                  const cell_ls_policy *pol)
 {
-  if (ls->have_factor && maxit > 0) {
-    if (!ls->gm) CW_CALL(cell_gmres_create(ls->n, maxit, &ls->gm));
-    int its = 0;
-    int rc = cell_gmres_solve(ls->gm, ls->Ap, ls->Ai, Ax, b, x, rtol, maxit, prec_apply, ls, &its);
-    if (rc < 0) return rc;
-    ls->st.krylov_solves++;
-    ls->st.krylov_iterations += its;
-    if (rc == 0) return CELL_LS_OK;
-    ls->st.krylov_failures++;
+  if (!ls->gm) CW_CALL(cell_gmres_create(ls->n, pol->maxit, &ls->gm));
+  int its = 0;
+  int rc = cell_gmres_solve(ls->gm, ls->Ap, ls->Ai, Ax, b, x, pol->rtol, pol->maxit, prec_apply,
+                            ls, &its);
+  if (rc < 0) return rc;
+  ls->st.krylov_solves++;
+  ls->st.krylov_iterations += its;
+  if (rc) ls->st.krylov_failures++;
+  else if (its > pol->refresh) ls->have_factor = 0;
+  return rc;
+}
+
+int cell_linsolve_system(cell_linsolve *ls, const double *Ax, const double *b, double *x,
+                         const cell_ls_policy *pol)
+{
+  if (ls->kind == CELL_LS_LDLT && pol->maxit < 1) { /* direct solves asked for: LU */
+    ls->use_lu = 1;
+    int rc = factor_umfpack(ls, Ax);
+    ls->have_factor = rc == CELL_LS_OK;
+    return rc != CELL_LS_OK ? rc : cell_linsolve_solve(ls, b, x);
+  }
+  if (ls->have_factor && pol->maxit > 0) {
+    int rc = krylov(ls, Ax, b, x, pol);
+    if (rc <= 0) return rc;
   }
   int rc = cell_linsolve_factor(ls, Ax);
   if (rc != CELL_LS_OK) {
@@ -216,6 +281,22 @@ int cell_linsolve_system(cell_linsolve *ls, const double *Ax, const double *b, d
     return rc;
   }
   ls->have_factor = 1;
+  if (ls->kind != CELL_LS_LDLT || ls->use_lu) return cell_linsolve_solve(ls, b, x);
+  /* the symmetric part's factorization is a preconditioner, not a solver */
+  rc = krylov(ls, Ax, b, x, pol);
+  if (rc <= 0) {
+    ls->have_factor = 1; /* fresh: a long solve here is the matrix, not staleness */
+    return rc;
+  }
+  /* GMRES fails even on a fresh factorization of the symmetric part (a strongly
+   * unsymmetric tangent): LU for this system, which then preconditions the next ones */
+  ls->st.lu_fallbacks++;
+  ls->use_lu = 1;
+  rc = factor_umfpack(ls, Ax);
+  if (rc != CELL_LS_OK) {
+    ls->have_factor = 0;
+    return rc;
+  }
   return cell_linsolve_solve(ls, b, x);
 }
 

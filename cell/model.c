@@ -140,11 +140,14 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
   CW_CALLOC(md->rpend, md->neq);
 
   /* CHOLMOD where the tangent is symmetric: Hencky elasticity without plasticity or
-   * damage has a potential, and the F-bar form used is variational; otherwise LU. */
+   * damage has a potential, and the F-bar form used is variational; otherwise GMRES on
+   * the symmetric part's LDL' (linsolve.c says why), or LU where GMRES is switched off. */
   int symmetric = sc->sigma_y == 0;
   md->ls_kind = sc->linear_solver == 1   ? CELL_LS_UMFPACK
                 : sc->linear_solver == 2 ? CELL_LS_CHOLMOD
+                : sc->linear_solver == 3 ? CELL_LS_LDLT
                 : symmetric              ? CELL_LS_CHOLMOD
+                : sc->krylov_maxit > 0   ? CELL_LS_LDLT
                                          : CELL_LS_UMFPACK;
   CW_CALL(cell_linsolve_create(md->neq, md->Ap, md->Ai, md->ls_kind, &md->ls));
   cell_model_impose(md);

@@ -31,8 +31,11 @@ const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size
     break;
   case CELL_NEWTON_NAN: snprintf(buf, n, "a non-finite residual"); break;
   case CELL_NEWTON_DOMAIN: snprintf(buf, n, "inadmissible deformation (J <= 0)"); break;
-  case CELL_NEWTON_SINGULAR:
-  case CELL_NEWTON_NO_DRIVE: snprintf(buf, n, "singular tangent"); break;
+  case CELL_NEWTON_SINGULAR: snprintf(buf, n, "singular tangent"); break;
+  case CELL_NEWTON_NO_DRIVE:
+    snprintf(buf, n, "nothing drives the path (no node on the driven plane, or no element in "
+             "the fracture process)");
+    break;
   case CELL_NEWTON_MECHANISM:
     snprintf(buf, n, "a crack-tip mechanism (node %d, held by damaged elements only, moved "
              "over %d half elements %d times in a row)", r->node, r->reach, r->hits);

@@ -37,7 +37,7 @@ typedef enum {
   CELL_NEWTON_MECHANISM,   /* a crack-tip mechanism: node, held by damaged elements only */
   CELL_NEWTON_NO_ROOT,     /* the arc misses the path */
   CELL_NEWTON_NO_DRIVE,    /* nothing to drive: no element in the fracture process, or the
-                              force-controlled plane holds no node (reads "singular") */
+                              force-controlled plane holds no node */
   CELL_NEWTON_NREASON
 } cell_newton_reason;
 

@@ -40,7 +40,7 @@
 #define MSG_MAX 768                       /* one error message */
 #define VALUE_MAX 2048                    /* one formatted value (lists included) */
 #define PIECE_MAX 128                     /* one entry of a list */
-#define NAMES_MAX 3 /* names of an enumeration key (the stages: stage_table.c) */
+#define NAMES_MAX 4 /* names of an enumeration key (the stages: stage_table.c) */
 
 /* Enumerations are stored through memcpy of an int: they must have the size of one. */
 _Static_assert(sizeof(cw_kind) == sizeof(int), "cw_kind must have the size of int");
@@ -235,9 +235,12 @@ static const scene_key keys[NKEY] = {
                   .doc = "largest step, relative to the stage's step"},
   [K_MAX_INC] = {KI("solver", "max_increments"), .def = "5000", GE(1), AT(max_increments),
                  .doc = "increments per stage, a guard against runaway stages"},
-  [K_LINEAR] = {KE("solver", "linear"), .def = "auto", .nnames = 3,
-                .names = {"auto", "umfpack", "cholmod"}, .values = {0, 1, 2},
-                AT(linear_solver), .doc = "sparse direct solver"},
+  [K_LINEAR] = {KE("solver", "linear"), .def = "auto", .nnames = 4,
+                .names = {"auto", "umfpack", "cholmod", "ldlt"}, .values = {0, 1, 2, 3},
+                AT(linear_solver), .note = "ldlt needs krylov >= 1",
+                .doc = "linear solver: umfpack (LU), cholmod (Cholesky, symmetric tangents), "
+                       "ldlt (GMRES on the LDL' of the tangent's symmetric part); auto: "
+                       "cholmod without plasticity, else ldlt, umfpack when krylov = 0"},
   [K_KRYLOV] = {KI("solver", "krylov"), .def = "30", GE(0), AT(krylov_maxit),
                 .doc = "GMRES iterations, preconditioned by the last factorization, before the "
                        "tangent is factorized anew (0: factorize at every Newton iteration)"},
@@ -1045,6 +1048,12 @@ static int scene_verify(const cell_scene *s, const scene_prov *prov, int *bad, c
                  cell_stage_name(s->stages[i]));
         return -1;
       }
+
+  if (s->linear_solver == 3 && s->krylov_maxit == 0) {
+    *bad = later(prov, K_LINEAR, K_KRYLOV);
+    snprintf(msg, n, "linear = ldlt needs GMRES: krylov must be at least 1");
+    return -1;
+  }
 
   if (s->target_iterations > s->max_iterations) {
     *bad = later(prov, K_TARGET_IT, K_MAX_IT);

@@ -76,7 +76,7 @@ typedef struct {
   double min_step;        /* relative to the stage's initial step: below it, stop */
   double max_step;        /* relative to the stage's initial step */
   int max_increments;     /* per stage, a guard against runaway stages */
-  int linear_solver;      /* 0 auto, 1 umfpack, 2 cholmod */
+  int linear_solver;      /* 0 auto, 1 umfpack, 2 cholmod, 3 ldlt */
   int krylov_maxit;       /* GMRES iterations on the last factorization before refactoring */
   double step_deqps;      /* step suggestion: plastic strain increment limit, 0 = off */
   double step_dD;         /* step suggestion: damage increment limit, 0 = off */

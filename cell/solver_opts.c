@@ -13,6 +13,11 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
       .tol_release = sc->tol_release,
       .krylov_rtol = sc->krylov_rtol,
       .krylov_maxit = sc->krylov_maxit,
+      /* LDLT: 12 iterations of GMRES (a triangular solve and a product each) cost about
+       * what a new factorization of the symmetric part costs with its first solves;
+       * compaction to RD 0.90, N = 360, refreshing after 4 / 8 / 12 iterations: 35.6 /
+       * 34.0 / 30.3 ms per Newton iteration (on the failure of 30 only: 39 ms) */
+      .krylov_refresh = 12,
       .max_backtracks = sc->max_backtracks,
       /* Armijo's sufficient decrease, the usual 1e-4 (Dennis & Schnabel A6.3.1) */
       .armijo = 1e-4,

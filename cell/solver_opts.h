@@ -25,6 +25,7 @@ typedef struct {
   double tol_release;     /* scene: relative residual below which tensile nodes release */
   double krylov_rtol;     /* scene: GMRES tolerance (and the tightest forcing term) */
   int krylov_maxit;       /* scene: GMRES iterations before refactorizing (0: always) */
+  int krylov_refresh;     /* a GMRES solve longer than this: the next system factorizes */
   int max_backtracks;     /* scene: halvings of an update before the increment is given up */
   double armijo;          /* sufficient decrease of the merit per unit step */
   double blowup;          /* the residual grew this much over its first value: diverged */

@@ -221,7 +221,9 @@ static void test_newton_texts(void **state)
   expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_DOMAIN},
               "inadmissible deformation (J <= 0)");
   expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_SINGULAR}, "singular tangent");
-  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_NO_DRIVE}, "singular tangent");
+  expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_NO_DRIVE},
+              "nothing drives the path (no node on the driven plane, or no element in the "
+              "fracture process)");
   expect_diag(&(cell_newton_result){.reason = CELL_NEWTON_MECHANISM, .node = 61, .hits = 3,
                                     .reach = 10},
               "a crack-tip mechanism (node 61, held by damaged elements only, moved over 10 "
