@@ -25,8 +25,11 @@ INC_MAT   := -Imaterial
 INC_BC    := -Ibc
 INC_CELL  := -Icell -Imaterial -Ibc -I/usr/include/suitesparse \
              $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
-CFLAGS    += -std=c11 $(OPT) -g -Wall -Wextra -Wshadow -MMD -MP $(SAN)
-LDFLAGS   += $(SAN)
+# OpenMP: the element loop of the assembly runs on every core (cell/assemble.c); the
+# thread count is OpenMP's (OMP_NUM_THREADS), and results do not depend on it
+OMP       ?= -fopenmp
+CFLAGS    += -std=c11 $(OPT) -g -Wall -Wextra -Wshadow -MMD -MP $(SAN) $(OMP)
+LDFLAGS   += $(SAN) $(OMP)
 LDLIBS_MAT  := -lm
 LDLIBS_BC   := $(shell pkg-config --libs gsl 2>/dev/null) -lm
 LDLIBS_ALL  := -lgmsh -lumfpack -lcholmod -lamd -lcolamd -lsuitesparseconfig \

@@ -110,6 +110,11 @@ int cell_model_build_pattern(cell_model *md)
   CW_CALLOC(md->diag, neq);
   for (int c = 0; c < neq; c++) md->diag[c] = find_pos(md, c, c);
   CW_CALLOC(md->epos, 64 * m->nelem);
+  CW_CALLOC(md->eK, 64 * m->nelem);
+  CW_CALLOC(md->ef, 8 * m->nelem);
+  CW_CALLOC(md->eupl, 9 * m->nelem);
+  CW_CALLOC(md->esf, m->nelem);
+  CW_CALLOC(md->erc, m->nelem);
   for (int e = 0; e < m->nelem; e++) {
     int dofs[8];
     for (int I = 0; I < 4; I++) {
@@ -180,33 +185,50 @@ int cell_model_assemble(cell_model *md, int tangent)
   ec.in.dt = 0;
   ec.in.step_deqps = md->sc->step_deqps;
   ec.in.step_dD = md->sc->step_dD;
-  int status = 0;
-  for (int e = 0; e < m->nelem; e++) {
+  /* Two passes.  The elements, each alone (its points' trial states and stresses are its
+   * own), on every core: the element and material work is about 85 % of an assembly (perf,
+   * default compaction).  Then the scatter into the global arrays, serially in element
+   * order, so that every sum is formed in the same order as by one thread: results do not
+   * depend on the number of threads.  Dynamic chunks: on a shared machine one core may be
+   * busy with another job, and the other thread then takes more of the elements. */
+  const int nel = m->nelem;
+  const int want_upl = md->track_upl;
+#pragma omp parallel for schedule(dynamic, 16) firstprivate(ec)
+  for (int e = 0; e < nel; e++) {
     if (md->efailed[e]) continue;
     const int *cn = m->conn + 4 * e;
-    double X[8], ue[8], fe[8], Ke[64], sf;
-    int dofs[8];
+    double X[8], ue[8];
     for (int I = 0; I < 4; I++)
       for (int c = 0; c < 2; c++) {
-        dofs[2 * I + c] = 2 * cn[I] + c;
         X[2 * I + c] = m->X[2 * cn[I] + c];
         ue[2 * I + c] = md->ut[2 * cn[I] + c];
       }
     int layer = m->eset[e] == CELL_SET_LAYER;
     ec.mat = layer ? &md->mat_layer : &md->mat;
     ec.in.damage = layer && md->damage_on;
-    double upl[9] = {0};
-    ec.upl = md->track_upl && ec.in.damage ? upl : NULL;
+    double *upl = md->eupl + 9 * e;
+    memset(upl, 0, 9 * sizeof(double));
+    ec.upl = want_upl && ec.in.damage ? upl : NULL;
     ec.in.length = md->lchar[e];
     ec.in.dt = md->dt;
-    int rc = cell_element(&ec, X, ue, md->gp + 4 * e, md->gpt + 4 * e, fe, tangent ? Ke : NULL,
-                          (double(*)[4])(md->sigt + 16 * e), &sf);
-    if (rc != CELL_ELEM_OK) {
+    md->erc[e] = cell_element(&ec, X, ue, md->gp + 4 * e, md->gpt + 4 * e, md->ef + 8 * e,
+                              tangent ? md->eK + 64 * e : NULL,
+                              (double(*)[4])(md->sigt + 16 * e), md->esf + e);
+  }
+  int status = 0;
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    if (md->erc[e] != CELL_ELEM_OK) {
       status = CELL_ASSEMBLY_DOMAIN;
       break;
     }
-    if (sf < md->step_factor) md->step_factor = sf;
-    if (ec.upl) {
+    const int *cn = m->conn + 4 * e;
+    const double *fe = md->ef + 8 * e, *Ke = md->eK + 64 * e, *upl = md->eupl + 9 * e;
+    int dofs[8];
+    for (int I = 0; I < 4; I++)
+      for (int c = 0; c < 2; c++) dofs[2 * I + c] = 2 * cn[I] + c;
+    if (md->esf[e] < md->step_factor) md->step_factor = md->esf[e];
+    if (want_upl && m->eset[e] == CELL_SET_LAYER && md->damage_on) {
       md->upl_sum += upl[8];
       for (int i = 0; i < 8; i++) {
         int r = md->route[dofs[i]];

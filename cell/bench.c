@@ -1,7 +1,7 @@
 /* bench.c -- `cellwork bench`: speed against error, measured (issue 2, 3, 4).
  *
- * Every case is a real run (cell_run, output file in a temporary directory) in a forked
- * child, so that its peak memory (getrusage of the child) is its own.  The parent reads
+ * Every case is a real run (`cellwork run`, output file in a temporary directory) in a
+ * child process, so that its peak memory (getrusage of the child) is its own.  The parent reads
  * the output file back and prints, per case: degrees of freedom, increments, Newton
  * iterations (total and median per increment), cuts, factorizations and symbolic
  * analyses, time in assembly, factorization and solves, wall time, peak memory, and for
@@ -21,6 +21,9 @@
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "cell.h"
 #include "cw_err.h"
@@ -48,14 +51,24 @@ static int run_child(const bench_case *c, const char *out, double *wall, long *m
   pid_t pid = fork();
   if (pid < 0) return -1;
   if (pid == 0) {
-    char *sets[12];
-    int n = 0;
-    while (n < 12 && c->sets[n]) {
-      sets[n] = (char *)c->sets[n];
-      n++;
+    /* a fresh image of this program (`cellwork run`), not the fork's copy of this process:
+     * OpenMP's threads (the assembly) and gmsh's state are not copied by fork, and a
+     * forked child's first parallel region would wait for them forever */
+    char *argv[6 + 2 * 12 + 1];
+    int a = 0;
+    argv[a++] = "cellwork";
+    argv[a++] = "run";
+    argv[a++] = (char *)c->scene;
+    argv[a++] = "-o";
+    argv[a++] = (char *)out;
+    argv[a++] = "--quiet";
+    for (int n = 0; n < 12 && c->sets[n]; n++) {
+      argv[a++] = "--set";
+      argv[a++] = (char *)c->sets[n];
     }
-    cell_run_opts o = {.scene_path = c->scene, .nsets = n, .sets = sets, .out = out, .quiet = 1};
-    _exit(cell_run(&o));
+    argv[a] = NULL;
+    execv("/proc/self/exe", argv);
+    _exit(127);
   }
   int status = 0;
   struct rusage ru;
@@ -192,7 +205,13 @@ int cell_bench_main(int argc, char **argv)
       {"pipeline", pipeline, 1, 0},
       {"fine", fine, 1, 0},
   };
-  printf("cellwork %s bench: every case is a full run; times in seconds\n", CELLWORK_VERSION);
+  int threads = 1;
+#ifdef _OPENMP
+  threads = omp_get_max_threads();
+#endif
+  printf("cellwork %s bench: every case is a full run; times in seconds; %d assembly "
+         "thread%s (OMP_NUM_THREADS), the unit's factorization on one\n",
+         CELLWORK_VERSION, threads, threads == 1 ? "" : "s");
   for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
     if (only && strcmp(only, groups[g].name)) continue;
     printf("\n== %s ==\n", groups[g].name);

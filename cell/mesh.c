@@ -60,6 +60,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <gmshc.h>
 
 #include "cw_err.h"
@@ -1204,6 +1207,11 @@ static int mesh_session(const cell_scene *s, cell_mesh **out, const char *path)
   cell_mesh *m = calloc(1, sizeof *m);
   CW_CHECK(m, CW_ERR_MEM, "out of memory (mesh)");
   int ierr = 0;
+#ifdef _OPENMP
+  /* gmsh sets OpenMP's thread count to its General.NumThreads (1) for the whole process;
+   * the assembly's element loop (assemble.c) wants the count OpenMP chose */
+  const int threads = omp_get_max_threads();
+#endif
   gmshInitialize(0, NULL, 0, &ierr);
   int rc = ierr ? gmsh_fail(ierr, "initialize", __FILE__, __LINE__) : CW_OK;
   if (rc == CW_OK) rc = set_options();
@@ -1213,6 +1221,9 @@ static int mesh_session(const cell_scene *s, cell_mesh **out, const char *path)
     gmshFinalize(&ierr);
     if (ierr && rc == CW_OK) rc = gmsh_fail(ierr, "finalize", __FILE__, __LINE__);
   }
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#endif
   if (rc == CW_OK && out) {
     *out = m;
     return CW_OK;

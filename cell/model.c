@@ -190,6 +190,11 @@ void cell_model_destroy(cell_model **pmd)
   free(md->Ax);
   free(md->diag);
   free(md->epos);
+  free(md->eK);
+  free(md->ef);
+  free(md->eupl);
+  free(md->esf);
+  free(md->erc);
   free(md->rhs);
   free(md->dz);
   for (int k = 0; k < 4; k++) free(md->work[k]);

@@ -83,6 +83,9 @@ typedef struct cell_model {
                                increment from the committed state */
   double *gupl;             /* [neq] its gradient on the live equations */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
+  double *eK, *ef, *eupl;   /* [64, 8, 9 per element] the element results of an assembly */
+  double *esf;              /* [nelem] ... their step factors */
+  int *erc;                 /* [nelem] ... their outcomes */
   int *diag;                /* [neq] position of each diagonal entry */
   cell_linsolve *ls;
   cell_ls_kind ls_kind;

@@ -126,6 +126,9 @@ for c in $all; do
   if [ "$f" = "-" ]; then wave1="$wave1 $c"; else wave2="$wave2 $c"; fi
 done
 jobs=${REGRESS_JOBS:-2}
+# the cases fill the cores already: one assembly thread each, unless told otherwise (the
+# results do not depend on the thread count)
+[ "$jobs" -gt 1 ] && export OMP_NUM_THREADS=${OMP_NUM_THREADS:-1}
 t0=$(date +%s)
 for wave in "$wave1" "$wave2"; do
   [ -n "$wave" ] || continue

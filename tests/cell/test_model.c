@@ -11,6 +11,9 @@
 #include <string.h>
 
 #include <cmocka.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "model.h"
 #include "newton.h"
@@ -160,6 +163,52 @@ static void test_global_tangent_fd(void **state)
   global_tangent(CW_PLANE_STRAIN, 0);
   global_tangent(CW_PLANE_STRAIN, 1);
   global_tangent(CW_AXISYMMETRIC, 1);
+}
+
+/* The assembly's element loop runs on OpenMP's threads, the scatter in element order: the
+ * tangent, the residual and the trial states are bitwise the same for 1, 2 and 3 threads
+ * (a plastic, compacted cell with tied nodes and a force-controlled plane). */
+static void test_assembly_threads(void **state)
+{
+  (void)state;
+#ifdef _OPENMP
+  cell_scene s;
+  small_scene(&s, CW_PLANE_STRAIN, 1);
+  s.hoop_elements = 20; /* (24, 30, 40 make gmsh 4.8 leak in its quad recombination) */
+  cell_mesh *m;
+  cell_model *md;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  assert_true(m->nelem >= 3 * 16); /* several of the loop's chunks of 16 elements */
+  compact(md, -0.06, 6);
+  md->pl[BC_TOP].force = 1.03 * cell_model_reaction(md, BC_TOP);
+  md->pl[BC_TOP].control = BC_FORCE;
+  for (int d = 0; d < md->ndof; d++) md->ut[d] = 1.002 * md->u[d]; /* off the solution */
+  cell_model_impose(md);
+  const int saved = omp_get_max_threads();
+  double *K1 = malloc(md->nnz * sizeof(double)), *r1 = malloc(md->neq * sizeof(double));
+  mat_state *g1 = malloc(md->ngp * sizeof(mat_state));
+  assert_true(K1 && r1 && g1);
+  for (int t = 1; t <= 3; t++) {
+    omp_set_num_threads(t);
+    assert_int_equal(cell_model_assemble(md, 1), 0);
+    if (t == 1) {
+      memcpy(K1, md->Ax, md->nnz * sizeof(double));
+      memcpy(r1, md->rhs, md->neq * sizeof(double));
+      memcpy(g1, md->gpt, md->ngp * sizeof(mat_state));
+      continue;
+    }
+    assert_memory_equal(K1, md->Ax, md->nnz * sizeof(double));
+    assert_memory_equal(r1, md->rhs, md->neq * sizeof(double));
+    assert_memory_equal(g1, md->gpt, md->ngp * sizeof(mat_state));
+  }
+  omp_set_num_threads(saved);
+  free(K1), free(r1), free(g1);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+#else
+  skip();
+#endif
 }
 
 /* Contact invariants after every increment of a compaction against both planes: tied
@@ -402,6 +451,7 @@ int main(void)
 {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_global_tangent_fd),
+      cmocka_unit_test(test_assembly_threads),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
       cmocka_unit_test(test_crack_tip_failure),
