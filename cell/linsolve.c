@@ -182,7 +182,10 @@ static int factor_cholmod(cell_linsolve *ls, const double *Ax)
 int cell_linsolve_factor(cell_linsolve *ls, const double *Ax)
 {
   if (ls->kind == CELL_LS_LDLT) {
-    for (int k = 0; k < ls->Ap[ls->n]; k++) ls->Sx[k] = 0.5 * (Ax[k] + Ax[ls->T[k]]);
+    /* the upper triangle only: CHOLMOD reads no other entry (stype = 1) */
+    for (int j = 0; j < ls->n; j++)
+      for (int k = ls->Ap[j]; k < ls->Ap[j + 1] && ls->Ai[k] <= j; k++)
+        ls->Sx[k] = 0.5 * (Ax[k] + Ax[ls->T[k]]);
     int rc = factor_cholmod(ls, ls->Sx);
     if (rc != CELL_LS_SINGULAR) {
       ls->use_lu = 0;
