@@ -215,6 +215,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   if (why != CELL_NEWTON_CONVERGED) return finish(res, why, o);
 
   double s = 1, merit_prev = 0, r0 = -1;
+  int released_at = 0; /* the iteration of the last release (solver_opts.c: release_budget) */
   int have_dir = 0, tries = 0, first = 1;
   iterate from = {{0, 0}, {0, 0}};
   cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0};
@@ -253,6 +254,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
                              o->max_toggles, &cycled);
     }
     if (released) {
+      released_at = res->iterations;
       shown = (cell_newton_iterate){.kind = CELL_ITERATE_RELEASE, .released = released};
       r0 = -1;
       cell_model_impose(md);
@@ -265,7 +267,8 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
      * still to go: at a first contact it is 0; after, the problem is another one) */
     if (r0 < 0 && !md->npend) r0 = rn;
     if (test && rn <= o->tol_force && !md->npend) return finish(res, CELL_NEWTON_CONVERGED, o);
-    if (res->iterations >= o->max_iterations) {
+    if (res->iterations - released_at >= o->max_iterations ||
+        res->iterations >= o->release_budget * o->max_iterations) {
       res->ratio = rn / o->tol_force;
       return finish(res, CELL_NEWTON_MAX_IT, o);
     }

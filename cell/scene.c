@@ -220,7 +220,8 @@ static const scene_key keys[NKEY] = {
   [K_TOL_DISP] = {KD("solver", "tol_disp"), .def = "1e-10", OPEN(0, 1), AT(tol_disp),
                   .doc = "Newton: and |du| <= tol_disp * R"},
   [K_MAX_IT] = {KI("solver", "max_iterations"), .def = "25", GE(1), AT(max_iterations),
-                .doc = "Newton iterations before an increment is cut"},
+                .doc = "Newton iterations before an increment is cut, counted from the last "
+                       "release of tied nodes (at most 4 times this in all)"},
   [K_TARGET_IT] = {KI("solver", "target_iterations"), .def = "12", GE(1),
                    .note = "<= max_iterations", AT(target_iterations),
                    .doc = "the step grows when an increment needed fewer iterations"},

@@ -9,6 +9,15 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
       .tol_force = sc->tol_force,
       .tol_disp = sc->tol_disp,
       .max_iterations = sc->max_iterations,
+      /* A release starts a new problem: the tensile nodes found at a converged iterate
+       * are freed and Newton converges again.  Where the contact shrinks, nodes come
+       * free one at a time from the edge inward (each release makes the next node
+       * tensile), about 2 iterations each, and that backlog does not shrink with the
+       * step: the plane-strain validation at N = 1080 stopped in unloading at the
+       * minimum step with 13 nodes still to peel after 25 iterations.  Counted from the
+       * last release, with 4 x max_iterations in all, it unloads in 67 increments
+       * without a cut. */
+      .release_budget = 4,
       .max_toggles = sc->max_toggles,
       .tol_release = sc->tol_release,
       .krylov_rtol = sc->krylov_rtol,

@@ -20,7 +20,9 @@ typedef void (*cell_newton_monitor_fn)(void *ctx, const struct cell_newton_itera
 
 typedef struct {
   double tol_force, tol_disp; /* scene: convergence on the residual; penetration ignored */
-  int max_iterations;     /* scene: updates before the increment is given up */
+  int max_iterations;     /* scene: updates before the increment is given up, counted
+                             from the last release of tied nodes ... */
+  int release_budget;     /* ... and at most this many times max_iterations in all */
   int max_toggles;        /* scene: changes of one node's contact state per increment */
   double tol_release;     /* scene: relative residual below which tensile nodes release */
   double krylov_rtol;     /* scene: GMRES tolerance (and the tightest forcing term) */
