@@ -28,11 +28,13 @@ int cell_linsolve_create(int n, const int *Ap, const int *Ai, cell_ls_kind kind,
 void cell_linsolve_destroy(cell_linsolve **ls);
 
 /* Factorize the matrix with values Ax (symbolic analysis on the first call, and again
- * only after a change of method).  Returns CELL_LS_OK, CELL_LS_SINGULAR (an outcome:
- * the step is cut), or a negative error. */
+ * only after a change of method); LDLT factorizes its symmetric part, and LU when that
+ * has a zero pivot.  Returns CELL_LS_OK, CELL_LS_SINGULAR (an outcome: the step is
+ * cut), or a negative error. */
 int cell_linsolve_factor(cell_linsolve *ls, const double *Ax);
 
-/* Solve with the last factorization: x = A^-1 b. */
+/* Solve with the last factorization: x = A^-1 b (LDLT: the symmetric part's inverse,
+ * a preconditioner; cell_linsolve_system solves A itself). */
 int cell_linsolve_solve(cell_linsolve *ls, const double *b, double *x);
 
 /* How cell_linsolve_system solves: GMRES to |b - A x| <= rtol |b| within maxit
