@@ -69,16 +69,28 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
 {
   cell_model *md = S->md;
   const cell_stage_def *def = S->def;
+  const cell_step_opts *o = S->so;
+  /* more plastic flow than the control allows (a step grown over the onset of yield, or
+   * over a sudden spread of the plastic zone): again, with the step sized for the target.
+   * Not inside a landing's bracket, whose steps the bracket sets. */
+  const double dep = cell_model_trial_deqps(md);
+  if (o->step_plastic > 0 && dep > o->plastic_reject * o->step_plastic && !dc->have_hi &&
+      t->step > dc->hmin) {
+    dc->h = fmax(t->step * fmax(o->step_plastic / dep, o->min_suggestion), dc->hmin);
+    cell_model_revert(md);
+    cell_stepper_event(S, CELL_EVENT_REJECT, 0, t->step, t->nr.iterations, NULL);
+    return CELL_VERDICT_RETRY;
+  }
   const double phi = t->phi = cell_stepper_quantity(S);
   if (def->end == CELL_END_PROBE) return CELL_VERDICT_ACCEPT;
-  const double tgt = def->targets[S->target], tol = S->so->landing_tol;
+  const double tgt = def->targets[S->target], tol = o->landing_tol;
   int lost = 0;
   if (def->end == CELL_END_ZERO_FORCE) {
     int nt;
     cell_model_contact_length(md, S->p, &nt);
     lost = nt == 0; /* past the contact loss: the force is exactly 0 there */
   }
-  const int bracket_tiny = dc->have_hi && fabs(dc->W_hi - t->Wc) <= S->so->bracket_tiny * S->R;
+  const int bracket_tiny = dc->have_hi && fabs(dc->W_hi - t->Wc) <= o->bracket_tiny * S->R;
   if ((phi > tgt + tol || lost) && !bracket_tiny) {
     /* overshoot: keep it as the bracket's far end and retry from the committed state */
     dc->W_hi = t->Wc + def->dir * t->step;
@@ -132,6 +144,20 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
                                                    : o->target_iterations;
   if (iters <= tgt_it && !S->inc_cuts_last) dc->h = fmin(dc->h * o->growth, dc->hmax);
   else if (iters > tgt_it + o->shrink_slack) dc->h *= o->shrink;
+  /* the plastic flow of the increment just taken: the next step is sized for a volume
+   * mean plastic strain increment of step_plastic.  Why: the path of a perfectly plastic
+   * point is integrated over the increment, and every node that comes into contact
+   * starts a transient the increment has to follow.  The compaction force at RD 0.90,
+   * N = 360: 1.088413 with 5e-4 (218 increments), 1.088601 and 1.088694 with 2.5e-4 and
+   * 1.25e-4 (first order: 1.088787 extrapolated, the default 0.034 % below it); 1.086086
+   * with the iteration rule alone (48 increments, 0.25 % below; at N = 120 0.66 %).
+   * The mean over the volume, unlike the largest point (at a contact edge, 2.6 times
+   * larger at N = 360 than at 120), does not grow with the mesh: 0.249 per R of travel
+   * at N = 120 and 360 alike (RD 0.79-0.82), and the increments do not either (216 /
+   * 218 / 243 at N = 120 / 360 / 1080). */
+  const double dep = S->md->inc_deqps;
+  if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
+    dc->h = fmin(dc->h, dc->dW_last * fmax(o->step_plastic / dep, o->min_suggestion));
   /* the material points' suggestion (a plastic strain or damage increment too large) */
   const double sf = S->md->step_factor;
   if (sf < 1) dc->h *= fmax(sf, o->min_suggestion);

@@ -375,6 +375,20 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
   return CELL_ELEM_OK;
 }
 
+double cell_element_centroid_x(const double X[8])
+{
+  /* the area centroid of the quadrilateral: x_c = sum (x_i + x_j) c_ij / (6 A),
+   * c_ij = x_i y_j - x_j y_i */
+  double A = 0, cx = 0;
+  for (int I = 0; I < 4; I++) {
+    const int J = (I + 1) % 4;
+    const double c = X[2 * I] * X[2 * J + 1] - X[2 * J] * X[2 * I + 1];
+    A += 0.5 * c;
+    cx += (X[2 * I] + X[2 * J]) * c;
+  }
+  return A != 0 ? cx / (6 * A) : 0.25 * (X[0] + X[2] + X[4] + X[6]);
+}
+
 double cell_element_area(const double X[8], const double u[8])
 {
   /* shoelace formula on the current nodal positions */

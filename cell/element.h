@@ -50,4 +50,7 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
 /* Reference area of the element (in-plane) and its current area. */
 double cell_element_area(const double X[8], const double u[8]);
 
+/* The x coordinate (r in axisymmetry) of the area centroid of the quadrilateral X. */
+double cell_element_centroid_x(const double X[8]);
+
 #endif

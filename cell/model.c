@@ -90,6 +90,7 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
 
   int nn = m->nnode, ne = m->nelem, ndof = md->ndof;
   CW_CALLOC(md->lchar, ne);
+  CW_CALLOC(md->evol, ne);
   for (int e = 0; e < ne; e++) {
     double X[8];
     for (int I = 0; I < 4; I++) {
@@ -99,6 +100,10 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
     /* ABAQUS's characteristic length of a 2D continuum element is sqrt(area); the
      * option `thickness` uses the layer thickness, the width of the band */
     md->lchar[e] = sc->length_thickness ? m->thickness : sqrt(cell_element_area(X, NULL));
+    /* Pappus: an axisymmetric element sweeps 2 pi times its area times its centroid's r */
+    const double A = fabs(cell_element_area(X, NULL));
+    md->evol[e] = md->kind == CW_AXISYMMETRIC ? 2 * M_PI * A * cell_element_centroid_x(X) : A;
+    md->vol0 += md->evol[e];
   }
   CW_CALLOC(md->mirror, ndof);
   for (int k = 0; k < m->n_axis_x; k++) md->mirror[2 * m->axis_x[k] + 1] = 1;
@@ -161,6 +166,7 @@ void cell_model_destroy(cell_model **pmd)
   cell_linsolve_destroy(&md->ls);
   bc_contact_destroy(&md->ct);
   free(md->lchar);
+  free(md->evol);
   free(md->mirror);
   free(md->u);
   free(md->ut);
@@ -228,11 +234,23 @@ int cell_model_update_holds(cell_model *md)
   return 0;
 }
 
+double cell_model_trial_deqps(const cell_model *md)
+{
+  double dep = 0;
+  for (int e = 0; e < md->m->nelem; e++) {
+    double s = 0;
+    for (int g = 0; g < 4; g++) s += md->gpt[4 * e + g].eqps - md->gp[4 * e + g].eqps;
+    dep += 0.25 * md->evol[e] * s;
+  }
+  return md->vol0 > 0 ? dep / md->vol0 : 0;
+}
+
 int cell_model_commit(cell_model *md, double dt)
 {
   const cell_mesh *m = md->m;
   for (int d = 0; d < md->ndof; d++) md->du[d] = md->ut[d] - md->u[d];
   for (int p = 0; p < 2; p++) md->dW[p] = md->pl[p].W - md->W_c[p];
+  md->inc_deqps = cell_model_trial_deqps(md);
   memcpy(md->u, md->ut, md->ndof * sizeof(double));
   memcpy(md->gp, md->gpt, md->ngp * sizeof(mat_state));
   memcpy(md->sig, md->sigt, 4 * md->ngp * sizeof(double));

@@ -33,6 +33,9 @@ typedef struct cell_model {
   cw_kind kind;
   mat_props mat, mat_layer; /* particle; layer (the same plus damage) */
   double *lchar;            /* [nelem] characteristic length for damage */
+  double *evol;             /* [nelem] reference volume (axisymmetric: 2 pi r_c A), for
+                               the volume mean of the plastic strain increment */
+  double vol0;              /* their sum */
   int nnode, nelem, ngp, ndof, neq;
   unsigned char *mirror;    /* [ndof] mirror-plane (Dirichlet) dofs */
 
@@ -45,6 +48,9 @@ typedef struct cell_model {
   unsigned char *tied_c[2]; /* committed contact flags */
   double W_c[2];
   double dW[2];             /* plane displacement change of the last increment */
+  double inc_deqps;         /* volume mean of the equivalent plastic strain increment of
+                               the last increment (0 before the first): the step control's
+                               measure of the plastic flow (control_disp.c) */
   double time;              /* pseudo-time */
   int damage_on;            /* decohesion switched on (layer damage active) */
 
@@ -105,6 +111,10 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
  * symbolic analysis, into *seconds. */
 int cell_model_factor_unit(const cell_scene *sc, const cell_mesh *m, int reps, double *seconds);
 void cell_model_destroy(cell_model **md);
+
+/* The volume mean of the equivalent plastic strain increment of the trial state over the
+ * committed one (the points' mean, weighted by their element's reference volume / 4). */
+double cell_model_trial_deqps(const cell_model *md);
 
 /* Accept the trial as the committed state (and fail elements whose points failed);
  * returns the number of elements that failed in this increment. */

@@ -90,7 +90,7 @@ enum {
   K_MODEL, K_G,
   K_INIT, K_LENGTH, K_SCOPE, K_DMAX, K_VISC,
   K_TOL_FORCE, K_TOL_DISP, K_MAX_IT, K_TARGET_IT, K_GROWTH, K_CUT, K_MIN_STEP, K_MAX_STEP,
-  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_DEQPS, K_STEP_DD,
+  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_DEQPS, K_STEP_DD,
   K_TOGGLES, K_RELEASE, K_KRYLOV_RTOL, K_BACKTRACKS, K_STALL, K_JUMPS, K_FALLBACKS, K_TIP_D,
   K_STAGES, K_FRAMES,
   NKEY
@@ -245,9 +245,15 @@ static const scene_key keys[NKEY] = {
   [K_KRYLOV] = {KI("solver", "krylov"), .def = "30", GE(0), AT(krylov_maxit),
                 .doc = "GMRES iterations, preconditioned by the last factorization, before the "
                        "tangent is factorized anew (0: factorize at every Newton iteration)"},
+  [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "5e-4", GE(0), AT(step_plastic),
+                      .doc = "the next step is sized so that the plastic strain increment, "
+                             "averaged over the particle's volume, stays near this (0 = off); "
+                             "the compaction force at RD 0.90, N = 360, is 0.03 % below its "
+                             "step-converged value at 5e-4, 0.3 % with 0 (off)"},
   [K_STEP_DEQPS] = {KD("solver", "step_deqps"), .def = "0", GE(0), AT(step_deqps),
                     .doc = "shrink the next step when a point's plastic strain increment "
-                           "exceeds this (0 = off: the return mapping is exact at any step)"},
+                           "exceeds this (0 = off; the largest point sits at a contact edge "
+                           "and grows with N: step_plastic is the mesh-objective control)"},
   [K_STEP_DD] = {KD("solver", "step_dD"), .def = "0.2", GE(0), AT(step_dD),
                  .doc = "shrink the next step when a point's damage grows by more than this "
                         "in one increment (0 = off)"},

@@ -68,6 +68,11 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .max_step = sc->max_step,
       /* a material point's suggestion shrinks the step by at most 4 */
       .min_suggestion = 0.25,
+      .step_plastic = sc->step_plastic,
+      /* the next step is sized on the last increment's flow; where the flow rate jumps
+       * (the onset of yield: the mean plastic increment went from nothing to 2.4 times
+       * the target in one increment at N = 48) the increment is redone: beyond 2 x */
+      .plastic_reject = 2,
       /* the predictor extrapolates the last increment at most twice its size */
       .extrap_max = 2,
       .max_increments = sc->max_increments,

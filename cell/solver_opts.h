@@ -60,6 +60,9 @@ typedef struct {
   double cut;             /* scene: cut factor on a failed increment (also the arc) */
   double min_step, max_step; /* scene: relative to the stage's step */
   double min_suggestion;  /* floor of the material points' step suggestion */
+  double step_plastic;    /* scene: the volume-mean plastic strain increment an increment
+                             aims at (0 = off) */
+  double plastic_reject;  /* a trial with this many times step_plastic is redone shorter */
   double extrap_max;      /* the predictor extrapolates the last increment at most this far */
   int max_increments;     /* scene: per stage */
   /* displacement control: landing on targets */

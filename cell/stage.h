@@ -99,6 +99,8 @@ typedef enum {
   CELL_EVENT_ACCEPT,    /* an increment accepted */
   CELL_EVENT_LANDED,    /* ... and a target met */
   CELL_EVENT_OVERSHOOT, /* a converged trial past the target: the bracket narrows */
+  CELL_EVENT_REJECT,    /* a converged trial with more plastic flow than the step control
+                           allows (solver.step_plastic): tried again, shorter */
   CELL_EVENT_CUT,       /* a failed trial: the step (arc) is cut */
   CELL_EVENT_REMEDY,    /* a stall remedy, or a switch of control (its name in what) */
   CELL_EVENT_RELAX,     /* a relaxation increment of a crack jump (accepted) */

@@ -34,6 +34,7 @@ const char *cell_event_name(cell_event_kind k)
   static const char *const names[] = {[CELL_EVENT_ACCEPT] = "accept",
                                        [CELL_EVENT_LANDED] = "landed",
                                        [CELL_EVENT_OVERSHOOT] = "overshoot",
+                                       [CELL_EVENT_REJECT] = "reject",
                                        [CELL_EVENT_CUT] = "cut",
                                        [CELL_EVENT_REMEDY] = "remedy",
                                        [CELL_EVENT_RELAX] = "relax",

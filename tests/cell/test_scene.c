@@ -282,6 +282,7 @@ static void test_defaults(void **state)
   EXPECT_I(max_increments, 5000);
   EXPECT_I(linear_solver, 0);
   EXPECT_I(krylov_maxit, 30);
+  EXPECT_D(step_plastic, 5e-4);
   EXPECT_D(step_deqps, 0);
   EXPECT_D(step_dD, 0.2);
   EXPECT_I(max_toggles, 3);
@@ -465,6 +466,7 @@ static void test_every_key_settable(void **state)
   EXPECT_D(init_eta[3], 2);
   EXPECT_D(init_eps0[3], 0.001);
   EXPECT_I(linear_solver, 2);
+  EXPECT_D(step_plastic, 0.001);
   EXPECT_D(step_deqps, 0.05);
   EXPECT_D(step_dD, 0.1);
 }

@@ -235,7 +235,7 @@ static void test_newton_texts(void **state)
 /* ---- the stepper's account of itself ----------------------------------------------------- */
 
 typedef struct {
-  int accept, relax, cut, overshoot, end, jump_events, tip_events, to_arc, to_disp, other;
+  int accept, relax, cut, overshoot, reject, end, jump_events, tip_events, to_arc, to_disp, other;
 } tally;
 
 static void count_event(void *ctx, const cell_step_event *ev)
@@ -247,6 +247,7 @@ static void count_event(void *ctx, const cell_step_event *ev)
   case CELL_EVENT_RELAX: t->relax++; break;
   case CELL_EVENT_CUT: t->cut++; break;
   case CELL_EVENT_OVERSHOOT: t->overshoot++; break;
+  case CELL_EVENT_REJECT: t->reject++; break;
   case CELL_EVENT_END: t->end++; break;
   case CELL_EVENT_REMEDY:
     if (!strncmp(ev->what, "crack-jump", 10)) t->jump_events++;
@@ -258,6 +259,19 @@ static void count_event(void *ctx, const cell_step_event *ev)
     break;
   default: t->other++; break;
   }
+}
+
+/* The largest volume-mean plastic strain increment over the accepted increments. */
+typedef struct {
+  const cell_model *md;
+  double max;
+} dep_tally;
+
+static void dep_event(void *ctx, const cell_step_event *ev)
+{
+  dep_tally *t = ctx;
+  if (ev->kind == CELL_EVENT_ACCEPT || ev->kind == CELL_EVENT_LANDED)
+    t->max = fmax(t->max, t->md->inc_deqps);
 }
 
 /* Two lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
@@ -336,6 +350,66 @@ static void test_monitor_account(void **state)
   assert_true(total[CELL_COUNT_CRACK_TIP] > 0);
 }
 
+/* The step error of Fy at RD 0.85, N = 48, with the default control against a quarter of
+ * its steps: measured -0.176 % (the iteration rule alone, step_plastic = 0: -2.3 %). */
+#define TOL_STEP 3e-3
+
+/* The plastic step control (control_disp.c, solver.step_plastic).  One compaction to
+ * RD 0.85 with factor f on the stage's step and on step_plastic: its last force Fy, its
+ * increments and the largest volume-mean plastic strain increment of an increment. */
+static void compact(int N, double f, double *Fy, int *incs, double *dep_max)
+{
+  cell_scene s;
+  cell_scene_defaults(&s);
+  s.hoop_elements = N;
+  s.rd = 0.85;
+  s.compaction_step *= f;
+  s.step_plastic *= f;
+  cell_mesh *m;
+  cell_model *md;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  cell_stage_def d;
+  assert_int_equal(cell_stage_define(&s, CELL_STAGE_COMPACTION, &d), 0);
+  cell_stage_record r;
+  assert_int_equal(cell_record_init(&r, CELL_STAGE_COMPACTION, m->n_arc), 0);
+  dep_tally t = {.md = md};
+  const cell_stage_hooks hk = {.monitor = dep_event, .mctx = &t};
+  assert_int_equal(cell_stage_run(md, &d, &hk, &r), 0);
+  assert_int_equal(r.status, 0);
+  *Fy = r.rows[(r.nrow - 1) * CELL_H_NCOL + CELL_H_FY];
+  *incs = r.increments;
+  *dep_max = t.max;
+  cell_record_free(&r);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
+/* What the control is for: the compaction force step-converged, with increments that do
+ * not grow with the mesh.  At N = 48 the default control against a quarter of its steps
+ * (the reference), and the increments of N = 96 against those of N = 48. */
+static void test_step_plastic(void **state)
+{
+  (void)state;
+  double F1, Fq, F96, d1, dq, d96;
+  int n1, nq, n96;
+  compact(48, 1, &F1, &n1, &d1);
+  compact(48, 0.25, &Fq, &nq, &dq);
+  compact(96, 1, &F96, &n96, &d96);
+  cell_scene s;
+  cell_scene_defaults(&s);
+  const double target = s.step_plastic;
+  print_message("N = 48: Fy %.6f (%d increments, largest mean plastic increment %.2e); "
+                "quarter steps %.6f (%d, %.2e): %+.3f %%; N = 96: Fy %.6f (%d, %.2e)\n", F1,
+                n1, d1, Fq, nq, dq, 100 * (F1 / Fq - 1), F96, n96, d96);
+  /* the control looks one increment back: an increment may exceed the target by the
+   * step's growth (1.5) and the change of the flow rate along the path */
+  assert_true(d1 <= 2 * target && d96 <= 2 * target);
+  assert_true(fabs(F1 / Fq - 1) <= TOL_STEP);
+  /* the increments do not grow with the mesh */
+  assert_true(n96 <= 1.25 * n1 && n96 >= 0.8 * n1);
+}
+
 int main(void)
 {
   const struct CMUnitTest tests[] = {
@@ -344,6 +418,7 @@ int main(void)
       cmocka_unit_test(test_reason_texts),
       cmocka_unit_test(test_newton_texts),
       cmocka_unit_test(test_monitor_account),
+      cmocka_unit_test(test_step_plastic),
   };
   return cmocka_run_group_tests_name("stage", tests, NULL, NULL);
 }
