@@ -254,9 +254,10 @@ static const scene_key keys[NKEY] = {
                     .doc = "shrink the next step when a point's plastic strain increment "
                            "exceeds this (0 = off; the largest point sits at a contact edge "
                            "and grows with N: step_plastic is the mesh-objective control)"},
-  [K_STEP_DD] = {KD("solver", "step_dD"), .def = "0.2", GE(0), AT(step_dD),
+  [K_STEP_DD] = {KD("solver", "step_dD"), .def = "0.05", GE(0), AT(step_dD),
                  .doc = "shrink the next step when a point's damage grows by more than this "
-                        "in one increment (0 = off)"},
+                        "in one increment (0 = off); ST of the default scene is 2.3 % below "
+                        "its step-converged value with 0.2, 0.15 % with 0.05"},
   [K_TOGGLES] = {KI("solver", "max_toggles"), .def = "3", GE(1), AT(max_toggles),
                  .doc = "changes of one node's contact state in an increment before it is frozen "
                         "tied (an active set that would cycle)"},

@@ -284,7 +284,7 @@ static void test_defaults(void **state)
   EXPECT_I(krylov_maxit, 30);
   EXPECT_D(step_plastic, 5e-4);
   EXPECT_D(step_deqps, 0);
-  EXPECT_D(step_dD, 0.2);
+  EXPECT_D(step_dD, 0.05);
   EXPECT_I(max_toggles, 3);
   EXPECT_D(tol_release, 1e-4);
   EXPECT_D(krylov_rtol, 1e-10);
