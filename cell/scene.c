@@ -249,7 +249,7 @@ static const scene_key keys[NKEY] = {
                       .doc = "the next step is sized so that the plastic strain increment, "
                              "averaged over the particle's volume, stays near this (0 = off); "
                              "the compaction force at RD 0.90, N = 360, is 0.03 % below its "
-                             "step-converged value at 5e-4, 0.3 % with 0 (off)"},
+                             "step-converged value at 5e-4, 0.25 % with 0 (off)"},
   [K_STEP_DEQPS] = {KD("solver", "step_deqps"), .def = "0", GE(0), AT(step_deqps),
                     .doc = "shrink the next step when a point's plastic strain increment "
                            "exceeds this (0 = off; the largest point sits at a contact edge "
