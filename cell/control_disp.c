@@ -72,7 +72,8 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   const cell_step_opts *o = S->so;
   /* more plastic flow than the control allows (a step grown over the onset of yield, or
    * over a sudden spread of the plastic zone): again, with the step sized for the target.
-   * Not inside a landing's bracket, whose steps the bracket sets. */
+   * Not inside a landing's bracket, whose steps the bracket sets, and not at the minimum
+   * step, which cannot be shortened (it is accepted: the run goes on, less accurate). */
   const double dep = cell_model_trial_deqps(md);
   if (o->step_plastic > 0 && dep > o->plastic_reject * o->step_plastic && !dc->have_hi &&
       t->step > dc->hmin) {

@@ -238,6 +238,9 @@ double cell_model_trial_deqps(const cell_model *md)
 {
   double dep = 0;
   for (int e = 0; e < md->m->nelem; e++) {
+    /* a failed element is out of the assembly: its trial state is whatever it was when
+     * it failed (a crack-tip failure leaves a failed trial there), not this increment's */
+    if (md->efailed[e]) continue;
     double s = 0;
     for (int g = 0; g < 4; g++) s += md->gpt[4 * e + g].eqps - md->gp[4 * e + g].eqps;
     dep += 0.25 * md->evol[e] * s;

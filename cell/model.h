@@ -49,8 +49,9 @@ typedef struct cell_model {
   double W_c[2];
   double dW[2];             /* plane displacement change of the last increment */
   double inc_deqps;         /* volume mean of the equivalent plastic strain increment of
-                               the last increment (0 before the first): the step control's
-                               measure of the plastic flow (control_disp.c) */
+                               the last committed increment: the step control's measure of
+                               the plastic flow (control_disp.c reads it right after the
+                               commit of a displacement-controlled increment only) */
   double time;              /* pseudo-time */
   int damage_on;            /* decohesion switched on (layer damage active) */
 
@@ -113,7 +114,8 @@ int cell_model_factor_unit(const cell_scene *sc, const cell_mesh *m, int reps, d
 void cell_model_destroy(cell_model **md);
 
 /* The volume mean of the equivalent plastic strain increment of the trial state over the
- * committed one (the points' mean, weighted by their element's reference volume / 4). */
+ * committed one (the points' mean, weighted by their element's reference volume / 4;
+ * failed elements count with none). */
 double cell_model_trial_deqps(const cell_model *md);
 
 /* Accept the trial as the committed state (and fail elements whose points failed);

@@ -66,7 +66,8 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .cut = sc->step_cut,
       .min_step = sc->min_step,
       .max_step = sc->max_step,
-      /* a material point's suggestion shrinks the step by at most 4 */
+      /* a material point's suggestion, or the plastic sizing, shrinks the step by at
+       * most 4 at a time */
       .min_suggestion = 0.25,
       .step_plastic = sc->step_plastic,
       /* the next step is sized on the last increment's flow; where the flow rate jumps

@@ -59,7 +59,8 @@ typedef struct {
   double growth;          /* scene: growth factor */
   double cut;             /* scene: cut factor on a failed increment (also the arc) */
   double min_step, max_step; /* scene: relative to the stage's step */
-  double min_suggestion;  /* floor of the material points' step suggestion */
+  double min_suggestion;  /* floor of a step's shrink factor from the material points'
+                             suggestion and from the plastic sizing (step_plastic) */
   double step_plastic;    /* scene: the volume-mean plastic strain increment an increment
                              aims at (0 = off) */
   double plastic_reject;  /* a trial with this many times step_plastic is redone shorter */

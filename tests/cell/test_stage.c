@@ -265,6 +265,7 @@ static void count_event(void *ctx, const cell_step_event *ev)
 typedef struct {
   const cell_model *md;
   double max;
+  int rejects;
 } dep_tally;
 
 static void dep_event(void *ctx, const cell_step_event *ev)
@@ -272,6 +273,7 @@ static void dep_event(void *ctx, const cell_step_event *ev)
   dep_tally *t = ctx;
   if (ev->kind == CELL_EVENT_ACCEPT || ev->kind == CELL_EVENT_LANDED)
     t->max = fmax(t->max, t->md->inc_deqps);
+  if (ev->kind == CELL_EVENT_REJECT) t->rejects++;
 }
 
 /* Two lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
@@ -357,7 +359,7 @@ static void test_monitor_account(void **state)
 /* The plastic step control (control_disp.c, solver.step_plastic).  One compaction to
  * RD 0.85 with factor f on the stage's step and on step_plastic: its last force Fy, its
  * increments and the largest volume-mean plastic strain increment of an increment. */
-static void compact(int N, double f, double *Fy, int *incs, double *dep_max)
+static void compact(int N, double f, double *Fy, int *incs, double *dep_max, int *rejects)
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -380,6 +382,7 @@ static void compact(int N, double f, double *Fy, int *incs, double *dep_max)
   *Fy = r.rows[(r.nrow - 1) * CELL_H_NCOL + CELL_H_FY];
   *incs = r.increments;
   *dep_max = t.max;
+  *rejects = t.rejects;
   cell_record_free(&r);
   cell_model_destroy(&md);
   cell_mesh_destroy(&m);
@@ -387,24 +390,31 @@ static void compact(int N, double f, double *Fy, int *incs, double *dep_max)
 
 /* What the control is for: the compaction force step-converged, with increments that do
  * not grow with the mesh.  At N = 48 the default control against a quarter of its steps
- * (the reference), and the increments of N = 96 against those of N = 48. */
+ * (the reference), and the increments of N = 96 against those of N = 48.  Measured at
+ * RD 0.85 (increments N = 48 / 96): this control 93 / 93; the iteration rule alone
+ * (step_plastic = 0) 21 / 15; the largest point's rule (step_deqps = 0.01) 60 / 111. */
 static void test_step_plastic(void **state)
 {
   (void)state;
   double F1, Fq, F96, d1, dq, d96;
-  int n1, nq, n96;
-  compact(48, 1, &F1, &n1, &d1);
-  compact(48, 0.25, &Fq, &nq, &dq);
-  compact(96, 1, &F96, &n96, &d96);
+  int n1, nq, n96, r1, rq, r96;
+  compact(48, 1, &F1, &n1, &d1, &r1);
+  compact(48, 0.25, &Fq, &nq, &dq, &rq);
+  compact(96, 1, &F96, &n96, &d96, &r96);
   cell_scene s;
   cell_scene_defaults(&s);
-  const double target = s.step_plastic;
-  print_message("N = 48: Fy %.6f (%d increments, largest mean plastic increment %.2e); "
-                "quarter steps %.6f (%d, %.2e): %+.3f %%; N = 96: Fy %.6f (%d, %.2e)\n", F1,
-                n1, d1, Fq, nq, dq, 100 * (F1 / Fq - 1), F96, n96, d96);
-  /* the control looks one increment back: an increment may exceed the target by the
-   * step's growth (1.5) and the change of the flow rate along the path */
-  assert_true(d1 <= 2 * target && d96 <= 2 * target);
+  const cell_step_opts so = cell_step_opts_default(&s);
+  print_message("N = 48: Fy %.6f (%d increments, %d rejected, largest mean plastic increment "
+                "%.2e); quarter steps %.6f (%d, %d, %.2e): %+.3f %%; N = 96: Fy %.6f (%d, %d, "
+                "%.2e)\n", F1, n1, r1, d1, Fq, nq, rq, dq, 100 * (F1 / Fq - 1), F96, n96, r96, d96);
+  /* the step is sized on the last increment's flow, and an increment with more than
+   * plastic_reject times the target is redone: none is accepted above it (none ends at
+   * the minimum step or in a landing bracket here) */
+  assert_true(d1 <= so.plastic_reject * so.step_plastic);
+  assert_true(d96 <= so.plastic_reject * so.step_plastic);
+  /* the sizing does the work, not the redo: measured 1 redo per run (the onset of yield);
+   * without the sizing every increment would grow into a redo */
+  assert_true(r1 <= 3 && r96 <= 3);
   assert_true(fabs(F1 / Fq - 1) <= TOL_STEP);
   /* the increments do not grow with the mesh */
   assert_true(n96 <= 1.25 * n1 && n96 >= 0.8 * n1);
