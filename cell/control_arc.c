@@ -159,4 +159,10 @@ void cell_arc_adapt(cell_arc_ctl *ac, const cell_stepper *S, int iters)
     ac->dl = fmin(ac->dl * o->growth, ac->dl_max);
   else if (iters > o->target_iterations)
     ac->dl *= o->shrink;
+  /* the material points' suggestion, as under displacement control (a damage increment
+   * above step_dD): without it the arc grew 1.5x per increment across the peak of a
+   * probe that had switched to it early (on a dip of the force before the peak), and SN
+   * of the default scene came out 1.1 % low with step_dD = 0.0125 against 0.025 */
+  const double sf = S->md->step_factor;
+  if (sf < 1) ac->dl = fmax(ac->dl * fmax(sf, o->min_suggestion), ac->dl_min);
 }
