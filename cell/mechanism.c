@@ -61,7 +61,12 @@ int cell_model_fail_crack_tip(cell_model *md, int node, double Dmin, double *D_f
   free(firm), free(worst), free(Dworst);
   if (best < 0) return 0;
   md->efailed[best] = 1;
-  for (int g = 0; g < 4; g++) md->gp[4 * best + g].failed = 1;
+  /* the committed state, failed; the trial too, which the assembly no longer writes for
+   * this element and the next commit copies (it held the failed trial) */
+  for (int g = 0; g < 4; g++) {
+    md->gp[4 * best + g].failed = 1;
+    md->gpt[4 * best + g] = md->gp[4 * best + g];
+  }
   *D_failed = Dbest;
   CW_CALL(cell_model_update_holds(md));
   cell_model_revert(md);

@@ -403,7 +403,7 @@ static int arc_elements(const cell_mesh *m, int n, int e[2])
 /* The crack-tip remedy (cell_model_fail_crack_tip): it fails only elements at arc nodes
  * held by nothing but damaged layer elements (D >= 0.5), the most damaged one, at the
  * node asked for (or anywhere on the arc); a node left without live elements is held and
- * its candidate blocked. */
+ * its candidate blocked; a failed element's state survives the next commit. */
 static void test_crack_tip_failure(void **state)
 {
   (void)state;
@@ -443,6 +443,15 @@ static void test_crack_tip_failure(void **state)
   assert_true(md->held[na] && md->ct->blocked[ka]);
   assert_false(md->ct->tied[0][ka] || md->ct->tied[1][ka]);
   assert_int_equal(cell_model_fail_crack_tip(md, na, 0.5, &Df), 0);
+  /* a failed element keeps its state through the next commit (it is out of the
+   * assembly, so nothing writes its trial state: the commit must not bring back the
+   * trial of the increment it failed in) */
+  assert_int_equal(cell_model_assemble(md, 0) < 0, 0);
+  assert_true(cell_model_commit(md, 0) >= 0);
+  for (int g = 0; g < 4; g++) {
+    assert_true(md->gp[4 * ea[0] + g].failed && md->gp[4 * eb[1] + g].failed);
+    assert_true(md->gp[4 * ea[0] + g].Dv == 0.8 && md->gp[4 * eb[1] + g].Dv == 0.95);
+  }
   cell_model_destroy(&md);
   cell_mesh_destroy(&m);
 }
