@@ -79,6 +79,7 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
       t->step > dc->hmin) {
     dc->h = fmax(t->step * fmax(o->step_plastic / dep, o->min_suggestion), dc->hmin);
     cell_model_revert(md);
+    S->count[CELL_COUNT_REJECT]++;
     cell_stepper_event(S, CELL_EVENT_REJECT, 0, t->step, t->nr.iterations, NULL);
     return CELL_VERDICT_RETRY;
   }

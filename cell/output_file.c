@@ -29,7 +29,7 @@
  *     attributes: status ("converged" | "stopped"), reason, end (the reason's short name,
  *     cell_stage_reason_name: "target_rd", "min_step", ...), order (int: position in the
  *     run, 0, 1, ...), increments, iterations, cuts, factorizations, symbolic, and what the
- *     stepper did: crack_jumps, crack_tips, to_arc, to_displacement (int), t_assembly,
+ *     stepper did: crack_jumps, crack_tips, to_arc, to_displacement, rejects (int), t_assembly,
  *     t_factor, t_solve, t_wall (double, seconds); files written before issue 11 have no
  *     end and no stepper counts (readers: unknown, JSON null)
  *   history      [nrow] compound, one double field per column, in this order: increment,
@@ -87,7 +87,7 @@
  *
  * info --json: one object {program, version, scene_path, kind, created, mesh {nnode,
  * nelem, N, n_arc}, scene {section: {key: value}}, stages {name: {order, status, reason,
- * end, counts {crack_jumps, crack_tips, to_arc, to_displacement} | null, counters, rows,
+ * end, counts {crack_jumps, crack_tips, to_arc, to_displacement, rejects} | null, counters, rows,
  * frames, has_checkpoint, last {column: value} | null}} in `order`,
  * results {name: value | null}}.  A scene value is a JSON number when the whole string
  * is a finite decimal number (copied verbatim when already in JSON syntax), else a string

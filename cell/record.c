@@ -25,7 +25,7 @@ const char *cell_hcol_name(cell_hcol c)
 const char *cell_step_count_name(cell_step_count c)
 {
   static const char *const names[CELL_COUNT_N] = {"crack_jumps", "crack_tips", "to_arc",
-                                                  "to_displacement"};
+                                                  "to_displacement", "rejects"};
   if ((int)c < 0 || c >= CELL_COUNT_N) return NULL;
   return names[c];
 }

@@ -46,10 +46,12 @@ typedef enum {
   CELL_COUNT_CRACK_TIP,        /* crack-tip elements failed at stalls */
   CELL_COUNT_TO_ARC,           /* switches to path following (at a stall, past a peak) */
   CELL_COUNT_TO_DISPLACEMENT,  /* returns to displacement control (at an arc stall, stuck) */
+  CELL_COUNT_REJECT,           /* converged increments redone shorter: more plastic flow
+                                  than solver.step_plastic allows */
   CELL_COUNT_N
 } cell_step_count;
 
-/* Their names: "crack_jumps", "crack_tips", "to_arc", "to_displacement". */
+/* Their names: "crack_jumps", "crack_tips", "to_arc", "to_displacement", "rejects". */
 const char *cell_step_count_name(cell_step_count c);
 
 /* The full state at the end of a stage: enough to restart from it exactly. */

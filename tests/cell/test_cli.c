@@ -1597,7 +1597,7 @@ static void test_monitor_report(void **state)
   expect_status(&p, CELL_EXIT_OK);
   expect(&p, strstr(out_of(&p), "\"end\": \"target_rd\"") != NULL, "\"end\": \"target_rd\"");
   expect(&p, strstr(out_of(&p), "\"counts\": {\"crack_jumps\": 0, \"crack_tips\": 0, "
-                                "\"to_arc\": 0, \"to_displacement\": 0}, "
+                                "\"to_arc\": 0, \"to_displacement\": 0, \"rejects\": 0}, "
                                 "\"crack_tip_shares\": 0,") != NULL,
          "the stepper's counts, all 0, and no fracture energy removed at crack tips");
   finish(&p);

@@ -310,13 +310,15 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
     if (!(t.accept + t.relax == r.increments && t.cut == r.cuts && t.end == 1 &&
           t.jump_events == r.counts[CELL_COUNT_CRACK_JUMP] &&
           t.to_arc == r.counts[CELL_COUNT_TO_ARC] &&
-          t.to_disp == r.counts[CELL_COUNT_TO_DISPLACEMENT] && t.other == 0)) {
+          t.to_disp == r.counts[CELL_COUNT_TO_DISPLACEMENT] &&
+          t.reject == r.counts[CELL_COUNT_REJECT] && t.other == 0)) {
       print_error("%s: events accept %d relax %d cut %d end %d jumps %d to-arc %d to-disp %d "
-                  "other %d; stage: increments %d cuts %d jumps %d to-arc %d to-disp %d\n",
+                  "reject %d other %d; stage: increments %d cuts %d jumps %d to-arc %d "
+                  "to-disp %d rejects %d\n",
                   cell_stage_name(ids[i]), t.accept, t.relax, t.cut, t.end, t.jump_events,
-                  t.to_arc, t.to_disp, t.other, r.increments, r.cuts,
+                  t.to_arc, t.to_disp, t.reject, t.other, r.increments, r.cuts,
                   r.counts[CELL_COUNT_CRACK_JUMP], r.counts[CELL_COUNT_TO_ARC],
-                  r.counts[CELL_COUNT_TO_DISPLACEMENT]);
+                  r.counts[CELL_COUNT_TO_DISPLACEMENT], r.counts[CELL_COUNT_REJECT]);
       fail();
     }
     assert_int_equal(r.status, 0);
