@@ -65,6 +65,14 @@ int cell_disp_trial(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   return cell_newton_solve(md, &c, S->no, &t->nr);
 }
 
+/* The step that, taken instead of `step` with the volume-mean plastic strain increment
+ * dep, would have given step_plastic (the flow grows linearly with the step); shrunk by
+ * at most min_suggestion at a time. */
+static double plastic_sized(const cell_step_opts *o, double step, double dep)
+{
+  return step * fmax(o->step_plastic / dep, o->min_suggestion);
+}
+
 cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
 {
   cell_model *md = S->md;
@@ -77,7 +85,7 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   const double dep = cell_model_trial_deqps(md);
   if (o->step_plastic > 0 && dep > o->plastic_reject * o->step_plastic && !dc->have_hi &&
       t->step > dc->hmin) {
-    dc->h = fmax(t->step * fmax(o->step_plastic / dep, o->min_suggestion), dc->hmin);
+    dc->h = fmax(plastic_sized(o, t->step, dep), dc->hmin);
     cell_model_revert(md);
     S->count[CELL_COUNT_REJECT]++;
     cell_stepper_event(S, CELL_EVENT_REJECT, 0, t->step, t->nr.iterations, NULL);
@@ -159,7 +167,7 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * 218 / 243 at N = 120 / 360 / 1080). */
   const double dep = S->md->inc_deqps;
   if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
-    dc->h = fmin(dc->h, dc->dW_last * fmax(o->step_plastic / dep, o->min_suggestion));
+    dc->h = fmin(dc->h, plastic_sized(o, dc->dW_last, dep));
   /* the material points' suggestion (a plastic strain or damage increment too large) */
   const double sf = S->md->step_factor;
   if (sf < 1) dc->h *= fmax(sf, o->min_suggestion);
