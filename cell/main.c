@@ -16,6 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <hdf5.h>
+
 #include "cell.h"
 #include "mat_driver.h"
 #include "validate.h"
@@ -129,6 +131,10 @@ static int cmd_mesh(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
+  /* HDF5's exit-time cleanup retries the flush of a file whose close failed (a full
+   * disk), loops and crashed (issue 13, defect 1); every file is closed or thrown away
+   * by the code that opened it (output_txn.c), so the cleanup has nothing to do */
+  H5dont_atexit();
   if (argc < 2) return usage(stderr);
   const char *cmd = argv[1];
   if (!strcmp(cmd, "run")) return cmd_run(argc - 2, argv + 2);

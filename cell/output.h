@@ -1,9 +1,10 @@
 /* output.h -- the HDF5 output file of a run, its XDMF companion, and the commands that
  * read it back (part of the cell module; SPEC section 7).
  *
- * The file is written stage by stage: each write opens the file, adds one group and
- * closes it, so a run that is interrupted (or killed between stages) leaves a valid file
- * holding every completed stage.  The layout is documented in output_file.c and
+ * The file is written stage by stage: each write changes a copy of the file, adds one
+ * group and renames the copy over the file (output_txn.c), so a run that is interrupted
+ * or killed at any moment leaves a valid file holding every completed stage, and readers
+ * that hold the file open never disturb the writer.  The layout is documented in output_file.c and
  * studies/output-layout.md; the writer is output_write.c, the readers output_read.c, the
  * XDMF companion xdmf.c, the reader commands output_cmd.c.
  */
@@ -14,6 +15,16 @@
 #include "mesh.h"
 #include "record.h"
 #include "scene.h"
+
+/* The writer's lock of an output (output_txn.c): an exclusive flock on OUT.lock, held by
+ * a run for its whole life.  cell_out_lock refuses (CW_ERR_INPUT, naming the holder's
+ * pid) when another process holds it; cell_out_unlock removes the lock file. */
+typedef struct {
+  char path[4096 + 8];
+  int fd;
+} cell_out_lock_t;
+int cell_out_lock(const char *path, cell_out_lock_t *lk);
+void cell_out_unlock(cell_out_lock_t *lk);
 
 /* Create (truncate) the file: root attributes (program, version, scene path, kind),
  * /scene (every effective key as an attribute "section.key" = value string), /mesh. */

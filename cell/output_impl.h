@@ -58,6 +58,27 @@ int cell_out_check_gp(const char *file, hid_t loc, const mat_state *gp, size_t n
 /* Write the XDMF of the open file f (path `path`) to its companion path (xdmf.c). */
 int cell_out_write_xdmf(const char *path, hid_t f);
 
+/* ---- the writer (output_txn.c) ---- */
+
+/* buf = path followed by suffix (CW_ERR_INPUT if it does not fit). */
+int cell_out_sibling(const char *path, const char *suffix, char *buf, size_t n);
+
+/* One change of an output, whole or not at all: begin copies `path` to path.part (create:
+ * a new empty file there) and opens the copy for writing as t->f; commit closes it,
+ * renames it over `path` and rewrites the XDMF companion; abort throws it away.  After a
+ * failed begin or commit nothing is left to abort. */
+typedef struct {
+  const char *path;
+  char part[4096 + 8];
+  hid_t f;
+} cell_out_txn;
+int cell_out_txn_begin(const char *path, int create, cell_out_txn *t);
+int cell_out_txn_commit(cell_out_txn *t);
+void cell_out_txn_abort(cell_out_txn *t);
+
+/* Close file f and its open objects; CW_ERR_IO if HDF5 cannot (path names it). */
+int cell_out_fclose(const char *path, hid_t f);
+
 /* The mesh size of an open file (n_arc, n_layer may be NULL). */
 int cell_out_mesh_dims(const char *path, hid_t f, hsize_t *nnode, hsize_t *nelem,
                        hsize_t *n_arc, hsize_t *n_layer);

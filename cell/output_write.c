@@ -80,10 +80,11 @@ static int output_create(const char *path, const cell_scene *s, const cell_mesh 
 {
   int rc = 0;
   hid_t f = -1, g = -1;
+  cell_out_txn t = {.f = -1};
   CW_CHECK(path && s, CW_ERR_INTERNAL, "cell_output_create: NULL argument");
   CW_CALL(check_mesh(m));
-  if ((f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT)) < 0)
-    return CW_ERROR(CW_ERR_IO, "%s: HDF5 could not create the file", path);
+  CW_CALL(cell_out_txn_begin(path, 1, &t));
+  f = t.f;
   char created[32] = "";
   time_t now = time(NULL);
   struct tm tmv;
@@ -105,12 +106,9 @@ static int output_create(const char *path, const cell_scene *s, const cell_mesh 
   TRY(write_mesh(path, f, m));
   TRY(cell_h5_group(path, f, "stages", 0, &g));
   CLOSE(g);
-  TRY(cell_out_write_xdmf(path, f));
 done:
   CLOSE(g);
-  if (f >= 0 && H5Fclose(f) < 0 && rc == 0)
-    rc = CW_ERROR(CW_ERR_IO, "%s: HDF5 could not close the file", path);
-  return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
 int cell_output_create(const char *path, const cell_scene *s, const cell_mesh *m,
@@ -327,6 +325,7 @@ static int output_write_stage(const char *path, const cell_mesh *m, const cell_s
 {
   int rc = 0;
   hid_t f = -1, st = -1, g = -1;
+  cell_out_txn t = {.f = -1};
   CW_CHECK(path && r, CW_ERR_INTERNAL, "cell_output_write_stage: NULL argument");
   CW_CALL(check_mesh(m));
   const char *name =
@@ -338,7 +337,8 @@ static int output_write_stage(const char *path, const cell_mesh *m, const cell_s
   char partial[CELL_OUT_NAME_MAX + 16];
   snprintf(partial, sizeof(partial), "%s.partial", name);
 
-  TRY(cell_out_open(path, 1, &f));
+  TRY(cell_out_txn_begin(path, 0, &t));
+  f = t.f;
   hsize_t nnode = 0, nelem = 0;
   TRY(cell_out_mesh_dims(path, f, &nnode, &nelem, NULL, NULL));
   if (nnode != (hsize_t)m->nnode || nelem != (hsize_t)m->nelem)
@@ -359,13 +359,11 @@ static int output_write_stage(const char *path, const cell_mesh *m, const cell_s
   }
   TRY(cell_h5_replace(path, st, partial, name));
   CLOSE(st);
-  TRY(cell_out_write_xdmf(path, f));
 done:
   CLOSE(g);
   CLOSE(st);
-  if (f >= 0 && H5Fclose(f) < 0 && rc == 0)
-    rc = CW_ERROR(CW_ERR_IO, "%s: HDF5 could not close the file", path);
-  return rc;
+  if (t.f < 0) return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
 int cell_output_write_stage(const char *path, const cell_mesh *m, const cell_stage_record *r,
@@ -385,6 +383,7 @@ static int output_write_results(const char *path, const cell_results *res)
 {
   int rc = 0;
   hid_t f = -1, g = -1;
+  cell_out_txn t = {.f = -1};
   CW_CHECK(path && res, CW_ERR_INTERNAL, "cell_output_write_results: NULL argument");
   const char *base = (const char *)res;
   for (int i = 0; i < CELL_NRESULTS; i++) {
@@ -395,7 +394,8 @@ static int output_write_results(const char *path, const cell_results *res)
              "%s: /results.%s = %g: NaN or Inf never reaches the output file (clear its has_ "
              "flag when it is undefined)", path, d->name, v);
   }
-  TRY(cell_out_open(path, 1, &f));
+  TRY(cell_out_txn_begin(path, 0, &t));
+  f = t.f;
   if (cell_h5_has(f, "results.partial") && H5Ldelete(f, "results.partial", H5P_DEFAULT) < 0)
     FAIL(H5ERR(path, f, "results.partial", "delete the leftover group"));
   TRY(cell_h5_group(path, f, "results.partial", 1, &g));
@@ -413,9 +413,8 @@ static int output_write_results(const char *path, const cell_results *res)
   TRY(cell_h5_replace(path, f, "results.partial", "results"));
 done:
   CLOSE(g);
-  if (f >= 0 && H5Fclose(f) < 0 && rc == 0)
-    rc = CW_ERROR(CW_ERR_IO, "%s: HDF5 could not close the file", path);
-  return rc;
+  if (t.f < 0) return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
 int cell_output_write_results(const char *path, const cell_results *res)
@@ -431,13 +430,15 @@ static int copy_stage(const char *src, const char *dst, const char *stage)
 {
   int rc = 0;
   hid_t fs = -1, fd = -1, gs = -1, st = -1;
+  cell_out_txn t = {.f = -1};
   hsize_t a[2], b[2];
   CW_CHECK(src && dst && stage, CW_ERR_INTERNAL, "cell_output_copy_stage: NULL argument");
   CW_CHECK(strcmp(src, dst) != 0, CW_ERR_INPUT, "%s: cannot copy a stage onto its own file", src);
   TRY(cell_out_open(src, 0, &fs));
   TRY(cell_out_open_stage(src, fs, stage, &gs));
   CLOSE(gs);
-  TRY(cell_out_open(dst, 1, &fd));
+  TRY(cell_out_txn_begin(dst, 0, &t));
+  fd = t.f;
   TRY(cell_out_mesh_dims(src, fs, &a[0], &a[1], NULL, NULL));
   TRY(cell_out_mesh_dims(dst, fd, &b[0], &b[1], NULL, NULL));
   if (a[0] != b[0] || a[1] != b[1])
@@ -457,14 +458,12 @@ static int copy_stage(const char *src, const char *dst, const char *stage)
   }
   TRY(cell_h5_replace(dst, st, partial, stage));
   CLOSE(st);
-  TRY(cell_out_write_xdmf(dst, fd));
 done:
   CLOSE(st);
   CLOSE(gs);
   CLOSE(fs);
-  if (fd >= 0 && H5Fclose(fd) < 0 && rc == 0)
-    rc = CW_ERROR(CW_ERR_IO, "%s: HDF5 could not close the file", dst);
-  return rc;
+  if (t.f < 0) return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
 int cell_output_copy_stage(const char *src, const char *dst, const char *stage)

@@ -48,6 +48,7 @@
 #include "cw_err.h"
 #include "h5io.h"
 #include "output.h"
+#include "output_impl.h"
 
 int cell_hertz_compare(const cell_scene *sc, const cell_stage_record *r, int row,
                        cell_hertz_cmp *out)
@@ -445,9 +446,9 @@ static int validation_write(const char *path, const cell_validation *v)
 {
   int rc = 0;
   hid_t f = -1, g = -1;
-  if (H5Fis_hdf5(path) <= 0) return CW_ERROR(CW_ERR_INPUT, "%s: not an HDF5 file", path);
-  if ((f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT)) < 0)
-    return CW_ERROR(CW_ERR_IO, "%s: HDF5 could not open the file for writing", path);
+  cell_out_txn t = {.f = -1};
+  CW_CALL(cell_out_txn_begin(path, 0, &t));
+  f = t.f;
   if (H5Lexists(f, "validation.partial", H5P_DEFAULT) > 0 &&
       H5Ldelete(f, "validation.partial", H5P_DEFAULT) < 0)
     FAIL(H5ERR(path, -1, "validation.partial", "remove the group"));
@@ -458,11 +459,7 @@ static int validation_write(const char *path, const cell_validation *v)
   TRY(cell_h5_replace(path, f, "validation.partial", "validation"));
 done:
   cell_h5_close(g);
-  if (rc < 0 && f >= 0 && H5Lexists(f, "validation.partial", H5P_DEFAULT) > 0)
-    H5Ldelete(f, "validation.partial", H5P_DEFAULT);
-  if (f >= 0 && H5Fclose(f) < 0 && rc == 0)
-    rc = CW_ERROR(CW_ERR_IO, "%s: HDF5 could not close the file", path);
-  return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
 int cell_validation_write(const char *path, const cell_validation *v)
@@ -814,7 +811,15 @@ int cell_cmd_compare(int argc, char **argv, FILE *out)
   }
   /* print first: a read-only file still gets its table (and exit status 1) */
   if (rc == 0) rc = cell_validation_print(v, path, json, out);
-  if (rc == 0) rc = cell_validation_write(path, v);
+  if (rc == 0) {
+    /* the file's one writer for the time of the write: not while a run writes it */
+    cell_out_lock_t lk;
+    rc = cell_out_lock(path, &lk);
+    if (rc == 0) {
+      rc = cell_validation_write(path, v);
+      cell_out_unlock(&lk);
+    }
+  }
   free(v);
   return exit_of(rc);
 }
