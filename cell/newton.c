@@ -14,7 +14,7 @@ const char *const cell_newton_reason_names[CELL_NEWTON_NREASON] = {
     [CELL_NEWTON_BLOWUP] = "blowup",       [CELL_NEWTON_NAN] = "nan",
     [CELL_NEWTON_DOMAIN] = "domain",       [CELL_NEWTON_SINGULAR] = "singular",
     [CELL_NEWTON_MECHANISM] = "mechanism", [CELL_NEWTON_NO_ROOT] = "no_root",
-    [CELL_NEWTON_NO_DRIVE] = "no_drive",
+    [CELL_NEWTON_NO_DRIVE] = "no_drive",   [CELL_NEWTON_INTERRUPTED] = "interrupted",
 };
 
 const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size_t n)
@@ -32,6 +32,7 @@ const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size
   case CELL_NEWTON_NAN: snprintf(buf, n, "a non-finite residual"); break;
   case CELL_NEWTON_DOMAIN: snprintf(buf, n, "inadmissible deformation (J <= 0)"); break;
   case CELL_NEWTON_SINGULAR: snprintf(buf, n, "singular tangent"); break;
+  case CELL_NEWTON_INTERRUPTED: snprintf(buf, n, "interrupted (signal)"); break;
   case CELL_NEWTON_NO_DRIVE:
     snprintf(buf, n, "nothing drives the path (no node on the driven plane, or no element in "
              "the fracture process)");
@@ -220,6 +221,9 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   iterate from = {{0, 0}, {0, 0}};
   cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0};
   for (;;) {
+    /* a signal is answered within one iteration (issue 13: exit within a second; an
+     * increment at N = 1080 can take several) */
+    if (o->interrupted && o->interrupted(o->ictx)) return finish(res, CELL_NEWTON_INTERRUPTED, o);
     int rc = cell_model_assemble(md, 1);
     if (rc < 0) return rc;
     double fs = 0, rn = INFINITY, merit = INFINITY;

@@ -38,6 +38,8 @@ typedef enum {
   CELL_NEWTON_NO_ROOT,     /* the arc misses the path */
   CELL_NEWTON_NO_DRIVE,    /* nothing to drive: no element in the fracture process, or the
                               force-controlled plane holds no node */
+  CELL_NEWTON_INTERRUPTED, /* opts.interrupted said stop (a signal): the increment is
+                              abandoned, the committed state stands */
   CELL_NEWTON_NREASON
 } cell_newton_reason;
 

@@ -13,6 +13,20 @@
 
 /* ---- reading back ------------------------------------------------------------------- */
 
+/* A value read back must be finite: the writer never writes NaN or Inf, so one in a file
+ * is damage (or an edit), and a restart must not carry it into a new run (issue 13,
+ * defect 7: a NaN in the source checkpoint ran, one in its history was copied). */
+static int finite_in(const char *path, hid_t loc, const char *name, const double *v, size_t n)
+{
+  for (size_t i = 0; i < n; i++)
+    if (!isfinite(v[i])) {
+      char b[640];
+      return CW_ERROR(CW_ERR_INPUT, "%s: %s[%zu] = %g: NaN or Inf, a damaged file", path,
+                      cell_h5_name(loc, name, b, sizeof(b)), i, v[i]);
+    }
+  return 0;
+}
+
 static int read_checkpoint(const char *path, const char *stage, const cell_mesh *m,
                            cell_checkpoint *ck)
 {
@@ -50,6 +64,17 @@ static int read_checkpoint(const char *path, const char *stage, const cell_mesh 
   TRY(cell_h5_read(path, c, "efailed", H5T_NATIVE_UCHAR, 1, &nelem, ck->efailed));
   TRY(cell_h5_read(path, c, "tied_top", H5T_NATIVE_UCHAR, 1, &n_arc, ck->tied[0]));
   TRY(cell_h5_read(path, c, "tied_side", H5T_NATIVE_UCHAR, 1, &n_arc, ck->tied[1]));
+  TRY(finite_in(path, c, "time", &ck->time, 1));
+  TRY(finite_in(path, c, "W", ck->W, 2));
+  TRY(finite_in(path, c, "F_start", ck->F_start, 2));
+  TRY(finite_in(path, c, "u", ck->u, 2 * (size_t)nnode));
+  TRY(finite_in(path, c, "sig", ck->sig, 4 * (size_t)ck->ngp));
+  for (int k = 0; k < ck->ngp; k++) {
+    const mat_state *st = &ck->gp[k];
+    const double v[10] = {st->cpinv[0], st->cpinv[1], st->cpinv[2], st->cpinv[3], st->eqps,
+                          st->omega, st->upl, st->D, st->Dv, st->eta};
+    TRY(finite_in(path, c, "gp", v, 10));
+  }
 done:
   CLOSE(mt);
   CLOSE(c);
@@ -92,6 +117,7 @@ static int read_stage(const char *path, const char *stage, cell_stage_record *r)
   }
   TRY(cell_h5_open(path, f, sp, 1, &g));
   TRY(cell_out_read_history(path, g, &t));
+  TRY(finite_in(path, g, "history", t.v, (size_t)t.nrow * (size_t)t.ncol));
   hsize_t d2[2] = {0, 0};
   int n_arc = 0;
   if (cell_h5_has(g, "profiles")) {
@@ -122,6 +148,11 @@ static int read_stage(const char *path, const char *stage, cell_stage_record *r)
     TRY(cell_h5_read(path, p, "top_p", H5T_NATIVE_DOUBLE, 2, d2, r->top_p));
     TRY(cell_h5_read(path, p, "side_y", H5T_NATIVE_DOUBLE, 2, d2, r->side_y));
     TRY(cell_h5_read(path, p, "side_p", H5T_NATIVE_DOUBLE, 2, d2, r->side_p));
+    const size_t np = nr * na;
+    TRY(finite_in(path, p, "top_x", r->top_x, np));
+    TRY(finite_in(path, p, "top_p", r->top_p, np));
+    TRY(finite_in(path, p, "side_y", r->side_y, np));
+    TRY(finite_in(path, p, "side_p", r->side_p, np));
   }
   TRY(cell_h5_read_str(path, g, "status", &s));
   r->status = strcmp(s, "converged") == 0 ? 0 : 1;

@@ -98,6 +98,11 @@ static int relax_jump(cell_stepper *S, double W)
       break;
     }
     S->total_iters += nr.iterations;
+    if (nr.reason == CELL_NEWTON_INTERRUPTED) {
+      cell_model_revert(md);
+      cell_end_stop(S, CELL_REASON_INTERRUPTED, 0);
+      break;
+    }
     if (nr.reason != CELL_NEWTON_CONVERGED) {
       cell_model_revert(md);
       dt /= o->relax_cut;

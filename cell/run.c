@@ -1,6 +1,11 @@
 /* run.c -- a run: scene -> mesh -> model -> stages -> output file (see cell.h). */
+#define _GNU_SOURCE /* usleep */
+#include <errno.h>
+#include <limits.h>
 #include <math.h>
+#include <pthread.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,17 +15,69 @@
 #include "cell.h"
 #include "cw_err.h"
 #include "model.h"
+#include "output.h"
 #include "stage.h"
 
-/* Interruption without global state: SIGINT and SIGTERM are blocked for the run and
- * polled between increments with sigpending, so the run can finish the increment, write
- * what it has and exit cleanly. */
+/* ---- signals ---------------------------------------------------------------------------
+
+ * SIGINT and SIGTERM are blocked in every thread of the run (OpenMP's and gmsh's inherit
+ * the mask) and taken by one watcher thread with sigwait, so no handler runs in the
+ * middle of anything.  The watcher raises `got`; the stepper polls it between increments
+ * and Newton at every iteration, and the run then writes the stage so far and exits 130.
+ * Where nothing polls -- parsing, meshing in gmsh, a long factorization -- the watcher
+ * ends the process itself 0.7 s after the signal (issue 13: exit within a second).  That
+ * is safe at any moment: every change of the output is a copy renamed over it
+ * (output_txn.c), so the file on disk is always a complete version; the watcher removes
+ * the unfinished copy and the writer's lock. */
+typedef struct {
+  sigset_t set;
+  pthread_t th;
+  int started;
+  atomic_int got;
+  char part[4096 + 8], lock[4096 + 8];
+} run_signals;
+
+static void say(const char *s) { (void)!write(2, s, strlen(s)); }
+
+static void *watch(void *arg)
+{
+  run_signals *rs = arg;
+  int sig = 0;
+  if (sigwait(&rs->set, &sig) != 0) return NULL;
+  atomic_store(&rs->got, sig);
+  for (int i = 0; i < 70; i++) usleep(10000); /* a cancellation point: the run answered */
+  say(sig == SIGINT ? "cellwork: interrupted (SIGINT): ending now; the output holds what was "
+                      "complete\n"
+                    : "cellwork: interrupted (SIGTERM): ending now; the output holds what was "
+                      "complete\n");
+  if (rs->part[0]) unlink(rs->part);
+  if (rs->lock[0]) unlink(rs->lock);
+  _exit(CELL_EXIT_SIGNAL);
+}
+
+static int signals_start(run_signals *rs)
+{
+  sigemptyset(&rs->set);
+  sigaddset(&rs->set, SIGINT);
+  sigaddset(&rs->set, SIGTERM);
+  if (pthread_sigmask(SIG_BLOCK, &rs->set, NULL) != 0) return -1;
+  if (pthread_create(&rs->th, NULL, watch, rs) != 0) return -1;
+  rs->started = 1;
+  return 0;
+}
+
+static void signals_stop(run_signals *rs)
+{
+  if (!rs->started) return;
+  pthread_cancel(rs->th);
+  pthread_join(rs->th, NULL);
+  rs->started = 0;
+}
+
 static int poll_signals(void *ctx)
 {
-  (void)ctx;
-  sigset_t pend;
-  if (sigpending(&pend)) return 0;
-  return sigismember(&pend, SIGINT) || sigismember(&pend, SIGTERM);
+  run_signals *rs = ctx;
+  return atomic_load(&rs->got) != 0;
 }
 
 typedef struct {
@@ -179,6 +236,64 @@ static int same_file(const char *a, const char *b)
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
+/* A path the run will write: empty, too long, a directory or a device (/dev/null: HDF5
+ * then fails at close, issue 13 defect 1), or one of the files the run reads (the scene,
+ * the restart source: defect 4, `-o s.ini` turned the scene into an HDF5 file) is refused
+ * before any work.  Whether its directory exists and takes files is found by creating the
+ * writer's lock there (cell_out_lock). */
+static int check_out_path(const cell_run_opts *o, const char *what, const char *p)
+{
+  struct stat st;
+  const char *base = strrchr(p, '/');
+  base = base ? base + 1 : p;
+  if (!*p) return fprintf(stderr, "cellwork: -o: an empty path\n"), CELL_EXIT_INPUT;
+  if (!*base || !strcmp(base, ".") || !strcmp(base, ".."))
+    return fprintf(stderr, "cellwork: %s %s: a directory, not a file\n", what, p), CELL_EXIT_INPUT;
+  /* the longest name written is the path with ".part" or ".lock" */
+  if (strlen(p) + 8 >= PATH_MAX || strlen(base) + 8 > NAME_MAX)
+    return fprintf(stderr, "cellwork: %s %s: the path is too long\n", what, p), CELL_EXIT_INPUT;
+  if (stat(p, &st) == 0 && !S_ISREG(st.st_mode)) {
+    fprintf(stderr, "cellwork: %s %s: %s, not a regular file\n", what, p,
+            S_ISDIR(st.st_mode) ? "a directory" : "a device or special file");
+    return CELL_EXIT_INPUT;
+  }
+  if (same_file(p, o->scene_path)) {
+    fprintf(stderr, "cellwork: %s %s: that is the scene this run reads\n", what, p);
+    return CELL_EXIT_INPUT;
+  }
+  if (o->from_file && same_file(p, o->from_file)) {
+    fprintf(stderr, "cellwork: %s %s: that is the --from file this run reads: the output "
+            "must be another file\n", what, p);
+    return CELL_EXIT_INPUT;
+  }
+  return 0;
+}
+
+/* Every path the run writes: the output, its XDMF companion, the working copy and the
+ * lock beside it. */
+static int check_paths(const cell_run_opts *o)
+{
+  char x[PATH_MAX + 16];
+  int st = check_out_path(o, "-o", o->out);
+  if (st) return st;
+  if (cell_output_xdmf_path(o->out, x, sizeof x))
+    return fprintf(stderr, "cellwork: -o %s: the path is too long\n", o->out), CELL_EXIT_INPUT;
+  if ((st = check_out_path(o, "-o's XDMF companion", x))) return st;
+  snprintf(x, sizeof x, "%s.part", o->out);
+  if ((st = check_out_path(o, "-o's working copy", x))) return st;
+  snprintf(x, sizeof x, "%s.lock", o->out);
+  if ((st = check_out_path(o, "-o's lock", x))) return st;
+  if (o->from_file) {
+    struct stat fs;
+    if (stat(o->from_file, &fs) != 0 || !S_ISREG(fs.st_mode)) {
+      fprintf(stderr, "cellwork: --from %s: %s\n", o->from_file,
+              errno == ENOENT ? "no such file" : "not a regular file");
+      return CELL_EXIT_INPUT;
+    }
+  }
+  return 0;
+}
+
 /* The stages this run runs (those after the restart point), defined for scene sc; 0 or
  * an exit status after a message. */
 static int plan(const cell_run_opts *o, const cell_scene *sc, cell_stage_id *from_id,
@@ -206,15 +321,11 @@ static int plan(const cell_run_opts *o, const cell_scene *sc, cell_stage_id *fro
     }
     (*nrun)++;
   }
-  if (o->from_file && same_file(o->from_file, o->out)) {
-    fprintf(stderr, "cellwork: --from %s: the output must be another file\n", o->from_file);
-    return CELL_EXIT_INPUT;
-  }
   return 0;
 }
 
 /* A run in progress: its model, the records of its stages (copied and run), the state
- * the probes start from. */
+ * the probes start from, the writer's lock and the signal watcher. */
 typedef struct {
   const cell_run_opts *o;
   cell_mesh *mesh;
@@ -225,11 +336,14 @@ typedef struct {
   int have_base;
   double t0;
   progress_ctx pc;
+  cell_out_lock_t lock;
+  run_signals sig;
 } run_ctx;
 
 /* The source run's stages up to the restart point come along, so that the new file (and
- * its results) describe the whole life. */
-static int copy_source(run_ctx *c, cell_stage_id from_id)
+ * its results) describe the whole life.  They are read -- and so checked: shapes, finite
+ * values -- before the output is created, so that a damaged source leaves nothing. */
+static int read_source(run_ctx *c, cell_stage_id from_id)
 {
   const cell_run_opts *o = c->o;
   for (int i = 0; i < CELL_STAGE_COUNT; i++) {
@@ -238,10 +352,18 @@ static int copy_source(run_ctx *c, cell_stage_id from_id)
     cell_stage_record *r = &c->recs[c->nrec];
     r->id = id;
     int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
-    if (rc < 0) return CELL_EXIT_ERROR;
+    if (rc < 0) return CELL_EXIT_INPUT;
     if (rc > 0) continue;
-    if (cell_output_copy_stage(o->from_file, o->out, cell_stage_name(id))) return CELL_EXIT_ERROR;
     c->nrec++;
+  }
+  return 0;
+}
+
+static int copy_source(run_ctx *c)
+{
+  for (int i = 0; i < c->nrec; i++) {
+    if (cell_output_copy_stage(c->o->from_file, c->o->out, cell_stage_name(c->recs[i].id)))
+      return CELL_EXIT_ERROR;
     c->order++;
   }
   return 0;
@@ -261,7 +383,7 @@ static int run_stage(run_ctx *c, const cell_stage_def *d, int *end)
   c->nrec++;
   c->pc.stage = cell_stage_name(d->id);
   const cell_stage_hooks hk = {.t_run0 = c->t0, .progress = progress, .pctx = &c->pc,
-                               .interrupted = poll_signals,
+                               .interrupted = poll_signals, .ictx = &c->sig,
                                .monitor = o->monitor ? monitor : NULL,
                                .newton = o->monitor > 1 ? newton_monitor : NULL};
   int rc = cell_stage_run(c->md, d, &hk, r);
@@ -287,48 +409,55 @@ static int run_stage(run_ctx *c, const cell_stage_def *d, int *end)
   return st;
 }
 
-int cell_run(const cell_run_opts *o)
+/* The run's setup: everything that is checked or built before the output is written.
+ * 0 or an exit status (nothing written). */
+static int setup(run_ctx *c, cell_scene *sc, cell_stage_id *from_id, cell_stage_def *defs,
+                 int *nrun)
 {
-  /* from here on SIGINT and SIGTERM are polled, never fatal: nothing is half written */
-  sigset_t block;
-  sigemptyset(&block);
-  sigaddset(&block, SIGINT);
-  sigaddset(&block, SIGTERM);
-  sigprocmask(SIG_BLOCK, &block, NULL);
-  cell_scene sc;
-  if (cell_scene_load(&sc, o->scene_path, o->nsets, o->sets)) return CELL_EXIT_INPUT;
-  cell_stage_id from_id;
-  cell_stage_def defs[CELL_MAX_STAGES];
-  int nrun;
-  int exit_status = plan(o, &sc, &from_id, defs, &nrun);
-  if (exit_status) return exit_status;
-
-  run_ctx *c = calloc(1, sizeof *c);
-  if (!c) return CELL_EXIT_ERROR;
-  c->o = o;
-  c->t0 = cell_clock();
-  c->pc.tty = !o->quiet && isatty(2);
-  if (cell_mesh_create(&sc, &c->mesh) || cell_model_create(&sc, c->mesh, &c->md)) {
-    exit_status = CELL_EXIT_ERROR;
-    goto out;
-  }
+  const cell_run_opts *o = c->o;
+  if (cell_scene_load(sc, o->scene_path, o->nsets, o->sets)) return CELL_EXIT_INPUT;
+  int st = plan(o, sc, from_id, defs, nrun);
+  if (!st) st = check_paths(o);
+  if (st) return st;
+  if (cell_out_lock(o->out, &c->lock)) return CELL_EXIT_INPUT;
+  snprintf(c->sig.lock, sizeof c->sig.lock, "%s", c->lock.path);
+  if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
+  if (cell_mesh_create(sc, &c->mesh) || cell_model_create(sc, c->mesh, &c->md))
+    return CELL_EXIT_ERROR;
+  if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
   if (o->from_stage) {
     c->have_base = 1;
     if (cell_output_read_checkpoint(o->from_file, o->from_stage, c->mesh, &c->base) ||
-        cell_model_load(c->md, &c->base)) {
-      exit_status = CELL_EXIT_INPUT;
-      goto out;
-    }
+        cell_model_load(c->md, &c->base))
+      return CELL_EXIT_INPUT;
+    if ((st = read_source(c, *from_id))) return st;
   }
-  if (poll_signals(NULL)) {
-    exit_status = CELL_EXIT_SIGNAL;
-    goto out;
-  }
+  if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
+  return 0;
+}
+
+int cell_run(const cell_run_opts *o)
+{
+  run_ctx *c = calloc(1, sizeof *c);
+  if (!c) return CELL_EXIT_ERROR;
+  c->o = o;
+  c->lock.fd = -1;
+  c->t0 = cell_clock();
+  c->pc.tty = !o->quiet && isatty(2);
+  /* from here on SIGINT and SIGTERM go to the watcher, never to a handler */
+  int exit_status = CELL_EXIT_ERROR;
+  if (signals_start(&c->sig)) goto out;
+  cell_scene sc;
+  cell_stage_id from_id;
+  cell_stage_def defs[CELL_MAX_STAGES];
+  int nrun = 0;
+  if ((exit_status = setup(c, &sc, &from_id, defs, &nrun))) goto out;
+  snprintf(c->sig.part, sizeof c->sig.part, "%s.part", o->out);
   if (cell_output_create(o->out, &sc, c->mesh, CELLWORK_VERSION)) {
     exit_status = CELL_EXIT_ERROR;
     goto out;
   }
-  if (o->from_stage && (exit_status = copy_source(c, from_id))) goto out;
+  if (o->from_stage && (exit_status = copy_source(c))) goto out;
   for (int i = 0, end = 0; i < nrun && !end; i++) {
     int st = run_stage(c, &defs[i], &end);
     if (st) exit_status = st;
@@ -339,6 +468,8 @@ int cell_run(const cell_run_opts *o)
   if (cell_output_write_results(o->out, &res)) exit_status = CELL_EXIT_ERROR;
 
 out:
+  signals_stop(&c->sig);
+  cell_out_unlock(&c->lock);
   for (int i = 0; i < c->nrec; i++) cell_record_free(&c->recs[i]);
   cell_checkpoint_free(&c->base);
   cell_model_destroy(&c->md);

@@ -45,6 +45,8 @@ typedef struct {
                              much (in R) along the tangent */
   cell_newton_monitor_fn monitor; /* not a policy: every iterate, if set (--monitor newton) */
   void *mctx;
+  int (*interrupted)(void *);     /* not a policy: polled every iteration, non-zero stops */
+  void *ictx;
 } cell_newton_opts;
 
 /* The options of scene sc (the scene's keys, the fixed defaults for the rest). */

@@ -57,7 +57,7 @@ typedef struct cell_stepper {
   const cell_stage_def *def;
   const cell_step_opts *so;
   const cell_newton_opts *no;
-  cell_newton_opts no_seen; /* the stage's Newton options with the monitor, if any */
+  cell_newton_opts no_seen; /* the stage's Newton options with the hooks, if any */
   const cell_stage_hooks *hk;
   cell_stage_record *r;
   int p;                   /* the driven plane */

@@ -117,10 +117,14 @@ static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
   S->so = &def->step_opts;
   S->no = &def->newton_opts;
   S->hk = hk;
-  if (hk && hk->newton) {
+  if (hk && (hk->newton || hk->interrupted)) {
     S->no_seen = def->newton_opts;
-    S->no_seen.monitor = newton_seen;
-    S->no_seen.mctx = S;
+    if (hk->newton) {
+      S->no_seen.monitor = newton_seen;
+      S->no_seen.mctx = S;
+    }
+    S->no_seen.interrupted = hk->interrupted;
+    S->no_seen.ictx = hk->ictx;
     S->no = &S->no_seen;
   }
   S->r = r;
@@ -188,6 +192,12 @@ static int run(cell_stepper *S)
     CW_CALL(S->ac.on ? cell_arc_trial(&S->ac, S, &t) : cell_disp_trial(&S->dc, S, &t));
     S->inc_iters += t.nr.iterations;
     S->total_iters += t.nr.iterations;
+    if (t.nr.reason == CELL_NEWTON_INTERRUPTED) {
+      /* not the step's fault: no cut, no remedy; the committed state is the stage's end */
+      cell_model_revert(S->md);
+      cell_end_stop(S, CELL_REASON_INTERRUPTED, 0);
+      return 0;
+    }
     if (t.nr.reason != CELL_NEWTON_CONVERGED) {
       /* a failed trial: back to the committed state, a shorter step, and where the
        * control stalls the remedies (or the end) */

@@ -40,6 +40,8 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <hdf5.h>
+
 #include "cell.h"
 
 extern char **environ;
@@ -96,6 +98,10 @@ typedef struct {
   const char *trigger;   /* when this text appears on stderr, send trigger_sig ... */
   int trigger_sig;
   double after_trigger;  /* ... and allow at most this many seconds more (0: 5 s) */
+  void (*on_trigger)(void *); /* if set, called at the trigger instead of the signal */
+  void *trigger_ctx;
+  double signal_at;      /* > 0: send trigger_sig this many seconds after the start */
+  double start_after;    /* cmd_run_all: start this many seconds after the others */
   /* what came */
   buffer out, err;
   int started;           /* posix_spawn succeeded */
@@ -271,8 +277,9 @@ static void cmd_run_all(cmd *const *cs, int n)
   cmd *run[MAXJ];
   int nrun = 0, next = 0;
   const int jobs = max_jobs();
+  const double t_all = now();
   while (next < n || nrun > 0) {
-    while (next < n && nrun < jobs) {
+    while (next < n && nrun < jobs && now() - t_all >= cs[next]->start_after) {
       cmd_start(cs[next]);
       if (cs[next]->running) run[nrun++] = cs[next];
       next++;
@@ -281,9 +288,18 @@ static void cmd_run_all(cmd *const *cs, int n)
     cmd *owner[3 * MAXJ];
     int kind[3 * MAXJ], nf = 0, reaping = 0;
     double t = now(), wake = t + 0.1;
+    if (next < n && cs[next]->start_after > 0 && t_all + cs[next]->start_after < wake)
+      wake = t_all + cs[next]->start_after;
     for (int i = 0; i < nrun; i++) {
       cmd *c = run[i];
       if (t >= c->deadline && !c->timed_out) cmd_kill(c);
+      if (c->signal_at > 0 && !c->triggered && t - c->t0 >= c->signal_at) {
+        kill(c->pid, c->trigger_sig);
+        c->triggered = 1;
+        c->trigger_at = t - c->t0;
+        double d = now() + (c->after_trigger > 0 ? c->after_trigger : 5);
+        if (d < c->deadline) c->deadline = d;
+      }
       if (c->deadline < wake) wake = c->deadline;
       if (c->fo >= 0) { owner[nf] = c; kind[nf] = 1; fds[nf++] = (struct pollfd){.fd = c->fo, .events = POLLIN}; }
       if (c->fe >= 0) { owner[nf] = c; kind[nf] = 2; fds[nf++] = (struct pollfd){.fd = c->fe, .events = POLLIN}; }
@@ -316,7 +332,8 @@ static void cmd_run_all(cmd *const *cs, int n)
       if (r > 0) buf_add(kind[k] == 1 ? &c->out : &c->err, chunk, (size_t)r);
       else if (r == 0 || errno != EINTR) close_fd(fd);
       if (kind[k] == 2 && c->trigger && !c->triggered && strstr(err_of(c), c->trigger)) {
-        kill(c->pid, c->trigger_sig);
+        if (c->on_trigger) c->on_trigger(c->trigger_ctx);
+        else kill(c->pid, c->trigger_sig);
         c->triggered = 1;
         c->trigger_at = now() - c->t0;
         double d = now() + (c->after_trigger > 0 ? c->after_trigger : 5);
@@ -1436,6 +1453,266 @@ static void test_from_same_file_other_name(void **state)
   cmd_free(&c);
 }
 
+/* ---- hostile paths, one writer, readers, bad sources (issue 13) --------------------------- */
+
+/* The entries of dir must be exactly `want` (space separated, sorted as listed). */
+static void expect_dir_is(cmd *c, const char *dir, const char *want)
+{
+  char names[1024];
+  dir_list(dir, names, sizeof names);
+  /* compare as sets: dir_list gives readdir's order */
+  char a[1040], b[1024];
+  snprintf(a, sizeof a, " %s ", names);
+  snprintf(b, sizeof b, "%s", want);
+  int ok = 1, na = 0, nb = 0;
+  for (char *w = strtok(b, " "); w; w = strtok(NULL, " ")) {
+    char k[300];
+    snprintf(k, sizeof k, " %s ", w);
+    ok &= strstr(a, k) != NULL;
+    nb++;
+  }
+  for (const char *q = names; *q;) {
+    while (*q == ' ') q++;
+    if (!*q) break;
+    na++;
+    while (*q && *q != ' ') q++;
+  }
+  expect(c, ok && na == nb, "exactly \"%s\" in %s, found: \"%s\"", want, dir, names);
+}
+
+/* Every output path a user can hand `run` that it must not write: refused before any
+ * work with exit 2 and a message, nothing written, nothing read changed.  Before issue 13:
+ * /dev/null crashed (exit 139) after the run, -o SCENE overwrote the scene with HDF5 and
+ * exited 0, the others failed after meshing with exit 1, a directory x.xdmf left x.h5. */
+static void test_out_paths(void **state)
+{
+  tcase *t = *state;
+  char scene[160], link[160], sub[160], missing[200], longp[600], xdir[160], xout[160];
+  path_in(t->dir, "s.ini", scene, sizeof scene);
+  path_in(t->dir, "link.h5", link, sizeof link);
+  path_in(t->dir, "sub", sub, sizeof sub);
+  path_in(t->dir, "x.xdmf", xdir, sizeof xdir);
+  path_in(t->dir, "x.h5", xout, sizeof xout);
+  snprintf(missing, sizeof missing, "%s/no/such/dir/out.h5", t->dir);
+  char name[300];
+  memset(name, 'a', 290);
+  strcpy(name + 290, ".h5");
+  snprintf(longp, sizeof longp, "%s/%s", t->dir, name);
+  copy_file(MINIMAL, scene);
+  assert_int_equal(symlink(scene, link), 0);
+  assert_int_equal(mkdir(sub, 0755), 0);
+  assert_int_equal(mkdir(xdir, 0755), 0);
+  size_t n0;
+  char *before = read_all(scene, &n0);
+  assert_non_null(before);
+  struct {
+    const char *out, *msg;
+  } cases[] = {
+      {"/dev/null", "not a regular file"}, {"/dev/full", "not a regular file"},
+      {missing, "No such file or directory"}, {sub, "a directory"},
+      {"", "empty path"},                    {longp, "too long"},
+      {scene, "the scene this run reads"},   {link, "the scene this run reads"},
+      {xout, "XDMF companion"},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    cmd c;
+    cmd_init(&c);
+    cmd_args(&c, bin(), "run", scene, "-o", cases[i].out, TINY_SETS, "--set",
+             "run.stages=compaction", "--quiet", (char *)NULL);
+    cmd_run(&c);
+    expect_status(&c, CELL_EXIT_INPUT);
+    expect_err_has(&c, cases[i].msg);
+    expect_out_empty(&c);
+    expect_dir_is(&c, t->dir, "s.ini link.h5 sub x.xdmf");
+    size_t n1;
+    char *after = read_all(scene, &n1);
+    expect(&c, after && n1 == n0 && !memcmp(before, after, n0), "the scene %s unchanged", scene);
+    free(after);
+    finish(&c);
+    cmd_free(&c);
+  }
+  free(before);
+}
+
+/* One writer per output: a second run on the output of a running one is refused (exit 2,
+ * naming the reason) and changes nothing; the first completes.  Before issue 13 both
+ * exited 0 and the file could mix the two runs. */
+static void test_one_writer(void **state)
+{
+  tcase *t = *state;
+  char out[160];
+  path_in(t->dir, "w.h5", out, sizeof out);
+  cmd a, b;
+  cmd_init(&a);
+  cmd_init(&b);
+  /* a few seconds (N = 60 to RD 0.90 and back); the second starts 0.5 s later */
+  cmd_args(&a, bin(), "run", "studies/default.ini", "-o", out, "--set",
+           "geometry.hoop_elements=60", "--set", "run.stages=compaction unloading", "--set",
+           "compaction.rd=0.90", "--quiet", (char *)NULL);
+  cmd_args(&b, bin(), "run", MINIMAL, "-o", out, TINY_SETS, "--set", "run.stages=compaction",
+           "--quiet", (char *)NULL);
+  a.timeout = 60;
+  b.start_after = 0.5;
+  cmd *both[2] = {&a, &b};
+  cmd_run_all(both, 2);
+  expect(&b, a.seconds > b.start_after + b.seconds,
+         "the first run (%.1f s) still running when the second ended", a.seconds);
+  expect_status(&b, CELL_EXIT_INPUT);
+  expect_err_has(&b, "is being written by another run");
+  expect_status(&a, CELL_EXIT_OK);
+  expect_dir_is(&a, t->dir, "w.h5 w.xdmf");
+  finish(&b);
+  json_summary js;
+  info_json(out, &js);
+  expect(&a, js.nstage == 2 && js_find(&js, "unloading") == 1 &&
+                 fabs(js.last_rd[0] - 0.90) <= RD_TOL,
+         "the file holding the first run's two stages; info --json gave:\n%s", js.text);
+  finish(&a);
+  cmd_free(&a);
+  cmd_free(&b);
+}
+
+typedef struct {
+  const char *path;
+  hid_t f;
+} held_file;
+
+static void hold_open(void *ctx)
+{
+  held_file *h = ctx;
+  h->f = H5Fopen(h->path, H5F_ACC_RDONLY, H5P_DEFAULT); /* HDF5's own locking, as h5py */
+}
+
+/* A reader holding the output open (read-only, HDF5's default file locking, as h5py or
+ * ParaView do) from the first stage on: the writer completes every stage, and the reader
+ * keeps a consistent file.  Before issue 13 the next stage's write failed ("could not
+ * open the file for writing"): exit 1, the converged stage lost. */
+static void test_reader_holds(void **state)
+{
+  tcase *t = *state;
+  char out[160];
+  path_in(t->dir, "r.h5", out, sizeof out);
+  held_file h = {out, -1};
+  cmd c;
+  cmd_init(&c);
+  /* (minimal.ini's axisymmetric cell at N = 12 does not eject: the plane-strain one) */
+  cmd_args(&c, bin(), "run", "studies/default.ini", "-o", out, "--set",
+           "geometry.hoop_elements=24", "--set", "compaction.rd=0.80", "--set",
+           "run.stages=compaction unloading ejection", (char *)NULL);
+  c.trigger = "cellwork: compaction: ";
+  c.on_trigger = hold_open;
+  c.trigger_ctx = &h;
+  c.after_trigger = 60;
+  cmd_run(&c);
+  expect(&c, c.triggered && h.f >= 0, "the output opened by the reader after the first stage");
+  expect_status(&c, CELL_EXIT_OK);
+  json_summary js;
+  info_json(out, &js);
+  expect(&c, js.nstage == 3, "three stages in the file; info --json gave:\n%s", js.text);
+  if (h.f >= 0) {
+    /* the reader's version: still a whole file, with at least the first stage */
+    H5G_info_t gi;
+    hid_t g = H5Gopen2(h.f, "/stages", H5P_DEFAULT);
+    expect(&c, g >= 0 && H5Gget_info(g, &gi) >= 0 && gi.nlinks >= 1,
+           "the held file still readable, with its stages");
+    if (g >= 0) H5Gclose(g);
+    H5Fclose(h.f);
+  }
+  expect_dir_is(&c, t->dir, "r.h5 r.xdmf");
+  finish(&c);
+  cmd_free(&c);
+}
+
+/* Put NaN at element `at` of dataset `name` (a double array, or the member `member` of a
+ * compound) in file `path`. */
+static void poison(const char *path, const char *name, const char *member, size_t at)
+{
+  hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+  assert_true(f >= 0);
+  hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+  assert_true(d >= 0);
+  hid_t ft = H5Dget_type(d), sp = H5Dget_space(d);
+  size_t size = H5Tget_size(ft), off = 0;
+  hssize_t n = H5Sget_simple_extent_npoints(sp);
+  assert_true(n > (hssize_t)at);
+  if (member) {
+    int k = H5Tget_member_index(ft, member);
+    assert_true(k >= 0);
+    off = H5Tget_member_offset(ft, (unsigned)k);
+  }
+  unsigned char *buf = malloc((size_t)n * size);
+  assert_non_null(buf);
+  assert_true(H5Dread(d, ft, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0);
+  double nan = NAN;
+  memcpy(buf + (member ? at * size + off : at * sizeof(double)), &nan, sizeof nan);
+  assert_true(H5Dwrite(d, ft, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0);
+  free(buf);
+  H5Sclose(sp);
+  H5Tclose(ft);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+
+/* A restart from a source holding NaN (its checkpoint, its history) is refused before
+ * anything is written.  Before issue 13 the checkpoint's NaN ran (exit 0) and the
+ * history's was copied into the new file (exit 1, the file left behind). */
+static void test_from_bad_values(void **state)
+{
+  tcase *t = *state;
+  const char *src0 = tiny_run();
+  static const char *const where[][2] = {
+      {"/stages/compaction/checkpoint/u", NULL},
+      {"/stages/compaction/checkpoint/sig", NULL},
+      {"/stages/compaction/history", "Fy"},
+  };
+  for (size_t i = 0; i < sizeof where / sizeof where[0]; i++) {
+    char src[160], out[160], spec[200];
+    path_in(t->dir, "src.h5", src, sizeof src);
+    path_in(t->dir, "out.h5", out, sizeof out);
+    copy_file(src0, src);
+    poison(src, where[i][0], where[i][1], 1);
+    snprintf(spec, sizeof spec, "%s:compaction", src);
+    cmd c;
+    cmd_init(&c);
+    cmd_args(&c, bin(), "run", MINIMAL, "-o", out, TINY_SETS, "--set",
+             "run.stages=compaction unloading", "--from", spec, "--quiet", (char *)NULL);
+    cmd_run(&c);
+    expect_status(&c, CELL_EXIT_INPUT);
+    expect_err_has(&c, "NaN");
+    expect_dir_is(&c, t->dir, "src.h5");
+    if (c.bad) print_error("the NaN was put into %s (%s)\n", where[i][0], where[i][1] ? where[i][1] : "");
+    finish(&c);
+    cmd_free(&c);
+  }
+}
+
+/* A signal while gmsh meshes (nothing polls there): exit 130 within a second, nothing
+ * written.  Before issue 13 signals were blocked from before parsing, and a run that hung
+ * in the mesher (radius 1e20) or in the parser (/dev/zero) could not be stopped. */
+static void test_signal_in_setup(void **state)
+{
+  tcase *t = *state;
+  char out[160];
+  path_in(t->dir, "m.h5", out, sizeof out);
+  cmd c;
+  cmd_init(&c);
+  /* meshing N = 1080 takes seconds */
+  cmd_args(&c, bin(), "run", "studies/default.ini", "-o", out, "--set",
+           "geometry.hoop_elements=1080", "--set", "run.stages=compaction", "--quiet",
+           (char *)NULL);
+  c.signal_at = 0.5;
+  c.trigger_sig = SIGTERM;
+  c.after_trigger = 1.0;
+  cmd_run(&c);
+  expect(&c, c.triggered, "SIGTERM sent");
+  expect_status(&c, CELL_EXIT_SIGNAL);
+  expect(&c, c.seconds - c.trigger_at <= 1.0, "the exit within 1 s of SIGTERM (took %.2f s)",
+         c.seconds - c.trigger_at);
+  expect_dir_empty(&c, t->dir);
+  finish(&c);
+  cmd_free(&c);
+}
+
 /* ---- interruption ----------------------------------------------------------------------- */
 
 /* A run long enough to be interrupted in its second stage: the first stage (compaction)
@@ -1723,6 +2000,11 @@ int main(void)
       T(test_monitor_report),
       T(test_monitor_newton),
       T(test_interrupt),
+      T(test_out_paths),
+      T(test_one_writer),
+      T(test_reader_holds),
+      T(test_from_bad_values),
+      T(test_signal_in_setup),
   };
   int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 
