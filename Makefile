@@ -7,6 +7,8 @@
 #   make regress    the golden cases (tests/golden/cases.txt) compared exactly: the guard of
 #                   every change meant to keep results (about 3 minutes on 2 cores)
 #   make deps       install missing Debian packages (as root) or print the apt-get line
+#   make fuzz       libFuzzer on the scene parser and the output readers, SECONDS each
+#                   (default 60; clang, built in build-fuzz/)
 # Modules: common/ (cw_: the error convention, the problem kind), material/ (mat_), bc/
 # (bc_), cell/ (cell_); each is a static library and the tests of a module link only what
 # the module needs.  Each module is compiled with its own include path, the ones of the
@@ -52,7 +54,7 @@ TESTS      := $(TESTS_MAT) $(TESTS_BC) $(TESTS_CELL)
 
 BIN ?= bin/cellwork
 
-.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update
+.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update fuzz
 all: $(BIN)
 
 # the include path of each module (tests take their module's)
@@ -125,6 +127,21 @@ asan:
 	$(MAKE) BUILD=build-asan BIN=build-asan/cellwork OPT=-O1 \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer" check
 
+# ---- fuzz: libFuzzer (clang) on the scene parser and the output readers (tests/fuzz) -----
+FUZZ_PKGS  := clang libclang-rt-dev libomp-dev
+FUZZ_BUILD := build-fuzz
+SECONDS    ?= 60
+fuzz:
+	$(MAKE) deps DEB_PKGS="$(DEB_PKGS) $(FUZZ_PKGS)"
+	$(MAKE) CC=clang BUILD=$(FUZZ_BUILD) OPT=-O1 \
+	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fsanitize=fuzzer-no-link" \
+	  $(FUZZ_BUILD)/fuzz_scene $(FUZZ_BUILD)/fuzz_output
+	sh tests/fuzz/run.sh $(FUZZ_BUILD) $(SECONDS)
+
+$(BUILD)/tests/fuzz/%.o: MOD_INC := $(INC_CELL)
+$(BUILD)/fuzz_%: $(BUILD)/tests/fuzz/fuzz_%.o $(LIBCELL) $(LIBBC) $(LIBMAT)
+	$(CC) $(LDFLAGS) -fsanitize=fuzzer $(filter %.o %.a,$^) $(LDLIBS_ALL) -o $@
+
 # ---- regress: golden outputs, compared exactly (tests/regress.sh) ----------------------------
 # REGRESS_CASES="tiny r24" for a subset; make regress-update rewrites the goldens (only in a
 # commit that changes results on purpose, says so and gives the measured change)
@@ -157,6 +174,6 @@ study-report: $(BIN)
 	@$(BIN) report $(wildcard $(STUDY_FILES))
 
 clean:
-	rm -rf build build-asan bin
+	rm -rf build build-asan build-fuzz bin
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
