@@ -7,6 +7,8 @@
 #   make regress    the golden cases (tests/golden/cases.txt) compared exactly: the guard of
 #                   every change meant to keep results (about 3 minutes on 2 cores)
 #   make deps       install missing Debian packages (as root) or print the apt-get line
+#   make allocfail  every allocation of a small run and of each reader command made to
+#                   fail in turn: each must exit cleanly (tests/allocfail/run.sh)
 #   make fuzz       libFuzzer on the scene parser and the output readers, SECONDS each
 #                   (default 60; clang, built in build-fuzz/)
 # Modules: common/ (cw_: the error convention, the problem kind), material/ (mat_), bc/
@@ -54,7 +56,7 @@ TESTS      := $(TESTS_MAT) $(TESTS_BC) $(TESTS_CELL)
 
 BIN ?= bin/cellwork
 
-.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update fuzz
+.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update fuzz allocfail
 all: $(BIN)
 
 # the include path of each module (tests take their module's)
@@ -76,9 +78,9 @@ $(LIBCELL): $(call obj,$(CELL_SRC))
 	@mkdir -p $(dir $@)
 	rm -f $@ && $(AR) rcs $@ $^
 
-$(BIN): $(BUILD)/cell/main.o $(LIBCELL) $(LIBBC) $(LIBMAT)
+$(BIN): $(BUILD)/cell/main.o $(EXTRA_OBJ) $(LIBCELL) $(LIBBC) $(LIBMAT)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LDLIBS_ALL) -o $@
+	$(CC) $(LDFLAGS) $(LDWRAP) $^ $(LDLIBS_ALL) -o $@
 
 $(TESTS_MAT): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBMAT)
 	$(CC) $(LDFLAGS) $^ $(TESTLIBS) $(LDLIBS_MAT) -o $@
@@ -142,6 +144,16 @@ $(BUILD)/tests/fuzz/%.o: MOD_INC := $(INC_CELL)
 $(BUILD)/fuzz_%: $(BUILD)/tests/fuzz/fuzz_%.o $(LIBCELL) $(LIBBC) $(LIBMAT)
 	$(CC) $(LDFLAGS) -fsanitize=fuzzer $(filter %.o %.a,$^) $(LDLIBS_ALL) -o $@
 
+# ---- allocfail: every allocation of a small run and of each reader made to fail ----------
+# (tests/allocfail: -Wl,--wrap counts cellwork's own allocations; ASan+UBSan build)
+AF_BUILD := build-af
+AF_WRAP  := -Wl,--wrap=malloc -Wl,--wrap=calloc -Wl,--wrap=realloc -Wl,--wrap=strdup
+allocfail: deps
+	$(MAKE) $(BIN)
+	$(MAKE) BUILD=$(AF_BUILD) BIN=$(AF_BUILD)/cellwork OPT=-O1 EXTRA_OBJ=$(AF_BUILD)/tests/allocfail/wrap.o \
+	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer" LDWRAP="$(AF_WRAP)" $(AF_BUILD)/cellwork
+	sh tests/allocfail/run.sh $(AF_BUILD)/cellwork $(BIN)
+
 # ---- regress: golden outputs, compared exactly (tests/regress.sh) ----------------------------
 # REGRESS_CASES="tiny r24" for a subset; make regress-update rewrites the goldens (only in a
 # commit that changes results on purpose, says so and gives the measured change)
@@ -174,6 +186,6 @@ study-report: $(BIN)
 	@$(BIN) report $(wildcard $(STUDY_FILES))
 
 clean:
-	rm -rf build build-asan build-fuzz bin
+	rm -rf build build-asan build-fuzz build-af bin
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -43,21 +43,31 @@ int cell_model_build_pattern(cell_model *md)
 {
   const cell_mesh *m = md->m;
   const int neq = md->neq;
-  unsigned char *is_arc;
-  CW_CALLOC(is_arc, m->nnode);
+  /* the temporaries, freed on every way out (an allocation failure included) */
+  unsigned char *is_arc = calloc((size_t)m->nnode + 1, 1);
+  int *cnt = calloc((size_t)neq + 1, sizeof(int)), *start = calloc((size_t)neq + 1, sizeof(int));
+  int *rows = NULL;
+  if (!is_arc || !cnt || !start) {
+    free(is_arc);
+    free(cnt);
+    free(start);
+    return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+  }
   for (int k = 0; k < m->n_arc; k++) is_arc[m->arc[k]] = 1;
 
   /* Two passes over the elements: count the (column, row) candidates per column with
    * duplicates, fill them, then sort and unique each column. */
-  int *cnt, *start, *rows = NULL;
-  CW_CALLOC(cnt, neq + 1);
-  CW_CALLOC(start, neq + 1);
   for (int pass = 0; pass < 2; pass++) {
     if (pass == 1) {
       start[0] = 0;
       for (int c = 0; c < neq; c++) start[c + 1] = start[c] + cnt[c];
-      rows = malloc((size_t)start[neq] * sizeof(int));
-      if (!rows) return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+      rows = malloc((size_t)start[neq] * sizeof(int) + 1);
+      if (!rows) {
+        free(is_arc);
+        free(cnt);
+        free(start);
+        return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+      }
       memset(cnt, 0, (neq + 1) * sizeof(int));
     }
     for (int e = 0; e < m->nelem; e++) {
@@ -82,10 +92,16 @@ int cell_model_build_pattern(cell_model *md)
   }
   /* every equation has its diagonal; the two planes couple to each other */
   int nnz = 0;
-  CW_CALLOC(md->Ap, neq + 1);
   int cap = start[neq] + 3 * neq;
+  md->Ap = calloc((size_t)neq + 1, sizeof(int));
   md->Ai = malloc((size_t)cap * sizeof(int));
-  if (!md->Ai) return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+  if (!md->Ap || !md->Ai) {
+    free(is_arc);
+    free(cnt);
+    free(start);
+    free(rows);
+    return CW_ERROR(CW_ERR_MEM, "out of memory building the pattern");
+  }
   for (int c = 0; c < neq; c++) {
     int *r = rows + start[c], n = cnt[c];
     md->Ap[c] = nnz;

@@ -57,7 +57,7 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
 {
   memset(c, 0, sizeof *c);
   c->sets = calloc(argc > 0 ? argc : 1, sizeof(char *));
-  if (!c->sets) return -1;
+  if (!c->sets) return fprintf(stderr, "cellwork: out of memory\n"), -2;
   for (int i = 0; i < argc; i++) {
     const char *a = argv[i];
     if (!strcmp(a, "-o") && i + 1 < argc) c->out = argv[++i];
@@ -87,10 +87,13 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
   return 0;
 }
 
+/* parse_run_opts: -1 bad arguments (message given), -2 out of memory */
 static int cmd_run(int argc, char **argv)
 {
   cli_opts c;
-  if (parse_run_opts(argc, argv, &c)) {
+  int e = parse_run_opts(argc, argv, &c);
+  if (e == -2) return CELL_EXIT_ERROR;
+  if (e) {
     free(c.sets);
     return usage(stderr);
   }
@@ -118,7 +121,9 @@ static int cmd_run(int argc, char **argv)
 static int cmd_mesh(int argc, char **argv)
 {
   cli_opts c;
-  if (parse_run_opts(argc, argv, &c)) {
+  int e = parse_run_opts(argc, argv, &c);
+  if (e == -2) return CELL_EXIT_ERROR;
+  if (e) {
     free(c.sets);
     return usage(stderr);
   }

@@ -439,7 +439,7 @@ static int setup(run_ctx *c, cell_scene *sc, cell_stage_id *from_id, cell_stage_
 int cell_run(const cell_run_opts *o)
 {
   run_ctx *c = calloc(1, sizeof *c);
-  if (!c) return CELL_EXIT_ERROR;
+  if (!c) return fprintf(stderr, "cellwork: out of memory\n"), CELL_EXIT_ERROR;
   c->o = o;
   c->lock.fd = -1;
   c->t0 = cell_clock();
