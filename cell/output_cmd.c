@@ -192,13 +192,14 @@ done:
   return rc;
 }
 
-/* Root attribute as a string ("" when missing). */
-static char *root_str(const char *file, hid_t f, const char *name)
+/* Root attribute name as a string into *s: "" when missing (older files), an error when
+ * it is there but not one string. */
+static int root_str(const char *file, hid_t f, const char *name, char **s)
 {
-  char *s = NULL;
-  if (H5Aexists(f, name) > 0 && cell_h5_read_str(file, f, name, &s) == 0) return s;
-  free(s);
-  return strdup("");
+  *s = NULL;
+  if (H5Aexists(f, name) > 0) return cell_h5_read_str(file, f, name, s);
+  if (!(*s = strdup(""))) return CW_ERROR(CW_ERR_MEM, "out of memory");
+  return 0;
 }
 
 static void json_scene(FILE *o, const scene_list *l)
@@ -345,11 +346,10 @@ static int info(const char *path, int json, FILE *o)
   char *version = NULL, *scene = NULL, *kind = NULL, *created = NULL, b[32];
   hsize_t nnode = 0, nelem = 0, n_arc = 0, n_layer = 0;
   TRY(cell_out_open(path, 0, &f));
-  version = root_str(path, f, "version");
-  scene = root_str(path, f, "scene_path");
-  kind = root_str(path, f, "kind");
-  created = root_str(path, f, "created");
-  if (!version || !scene || !kind || !created) FAIL(CW_ERROR(CW_ERR_MEM, "out of memory"));
+  TRY(root_str(path, f, "version", &version));
+  TRY(root_str(path, f, "scene_path", &scene));
+  TRY(root_str(path, f, "kind", &kind));
+  TRY(root_str(path, f, "created", &created));
   TRY(cell_out_mesh_dims(path, f, &nnode, &nelem, &n_arc, &n_layer));
   TRY(cell_out_stages(path, f, &st, &ns));
   TRY(read_scene(path, f, &sl));
@@ -382,12 +382,10 @@ static int info(const char *path, int json, FILE *o)
       json_str(o, cell_result_field(i)->name);
       fputs(": ", o);
       double v;
-      if (res >= 0 && H5Aexists(res, cell_result_field(i)->name) > 0) {
-        TRY(cell_h5_read_double(path, res, cell_result_field(i)->name, &v));
-        json_num(o, v);
-      } else {
-        fputs("null", o);
-      }
+      int has;
+      TRY(cell_out_read_result(path, res, i, &v, &has));
+      if (has) json_num(o, v);
+      else fputs("null", o);
     }
     fputs("\n  }\n}\n", o);
   } else {
@@ -401,12 +399,10 @@ static int info(const char *path, int json, FILE *o)
     if (res < 0) fputs("  (none written)\n", o);
     for (int i = 0; res >= 0 && i < CELL_NRESULTS; i++) {
       double v;
-      if (H5Aexists(res, cell_result_field(i)->name) > 0) {
-        TRY(cell_h5_read_double(path, res, cell_result_field(i)->name, &v));
-        fprintf(o, "  %-26s %s\n", cell_result_field(i)->name, cell_out_fmt_g(v, b));
-      } else {
-        fprintf(o, "  %-26s undefined\n", cell_result_field(i)->name);
-      }
+      int has;
+      TRY(cell_out_read_result(path, res, i, &v, &has));
+      if (has) fprintf(o, "  %-26s %s\n", cell_result_field(i)->name, cell_out_fmt_g(v, b));
+      else fprintf(o, "  %-26s undefined\n", cell_result_field(i)->name);
     }
   }
 done:

@@ -269,12 +269,14 @@ int cell_out_read_history(const char *file, hid_t g, cell_out_table *t)
   memset(t, 0, sizeof(*t));
   TRY(cell_h5_dims(file, g, "history", 1, &n));
   TRY(cell_h5_open(file, g, "history", 0, &d));
-  if ((ft = H5Dget_type(d)) < 0) FAIL(H5ERR(file, g, "history", "get the type of"));
+  if ((ft = H5Dget_type(d)) < 0) FAIL(H5BAD(file, g, "history", "get the type of"));
   if (H5Tget_class(ft) != H5T_COMPOUND)
     FAIL(CW_ERROR(CW_ERR_INPUT, "%s: %s is not a compound dataset", file,
                   cell_h5_name(g, "history", b, sizeof(b))));
+  /* the memory type is built from the file's own fields (each checked to be a number
+   * below), so the read converts field by field into exactly n rows of nm doubles */
   int nm = H5Tget_nmembers(ft);
-  if (nm <= 0) FAIL(H5ERR(file, g, "history", "list the fields of"));
+  if (nm <= 0) FAIL(H5BAD(file, g, "history", "list the fields of"));
   if (!(t->names = calloc((size_t)nm, sizeof(char *))) ||
       !(t->v = calloc((size_t)n * (size_t)nm + 1, sizeof(double))))
     FAIL(CW_ERROR(CW_ERR_MEM, "out of memory (history of %llu rows)", (unsigned long long)n));
@@ -283,7 +285,7 @@ int cell_out_read_history(const char *file, hid_t g, cell_out_table *t)
   for (int i = 0; i < nm; i++) {
     char *p = H5Tget_member_name(ft, (unsigned)i);
     H5T_class_t cl = H5Tget_member_class(ft, (unsigned)i);
-    if (!p) FAIL(H5ERR(file, g, "history", "get a field name of"));
+    if (!p) FAIL(H5BAD(file, g, "history", "get a field name of"));
     t->names[i] = strdup(p);
     H5free_memory(p);
     t->ncol++;
@@ -296,7 +298,7 @@ int cell_out_read_history(const char *file, hid_t g, cell_out_table *t)
   }
   t->nrow = (int)n;
   if (n > 0 && H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, t->v) < 0)
-    FAIL(H5ERR(file, g, "history", "read dataset"));
+    FAIL(H5BAD(file, g, "history", "read dataset"));
 done:
   CLOSE(mt);
   CLOSE(ft);
@@ -357,6 +359,24 @@ int cell_out_check_gp(const char *file, hid_t loc, const mat_state *gp, size_t n
   return 0;
 }
 
+/* Result k of /results, as the schema's type. */
+int cell_out_read_result(const char *file, hid_t res, int k, double *v, int *has)
+{
+  const cell_result_info *ri = cell_result_field(k);
+  *has = 0;
+  *v = 0;
+  if (res < 0 || H5Aexists(res, ri->name) <= 0) return 0;
+  if (ri->has < 0) {
+    int iv = 0;
+    CW_CALL(cell_h5_read_int(file, res, ri->name, &iv));
+    *v = iv;
+  } else {
+    CW_CALL(cell_h5_read_double(file, res, ri->name, v));
+  }
+  *has = 1;
+  return 0;
+}
+
 /* The mesh size of an open file. */
 int cell_out_mesh_dims(const char *path, hid_t f, hsize_t *nnode, hsize_t *nelem,
                           hsize_t *n_arc, hsize_t *n_layer)
@@ -364,10 +384,17 @@ int cell_out_mesh_dims(const char *path, hid_t f, hsize_t *nnode, hsize_t *nelem
   int rc = 0;
   hid_t g = -1, sets = -1;
   hsize_t d2[2];
+  char b[640];
   TRY(cell_h5_open(path, f, "mesh", 1, &g));
   TRY(cell_h5_dims(path, g, "nodes", 2, d2));
+  if (d2[1] != 2)
+    FAIL(CW_ERROR(CW_ERR_INPUT, "%s: %s has %llu columns, expected 2", path,
+                  cell_h5_name(g, "nodes", b, sizeof(b)), (unsigned long long)d2[1]));
   *nnode = d2[0];
   TRY(cell_h5_dims(path, g, "elements", 2, d2));
+  if (d2[1] != 4)
+    FAIL(CW_ERROR(CW_ERR_INPUT, "%s: %s has %llu columns, expected 4", path,
+                  cell_h5_name(g, "elements", b, sizeof(b)), (unsigned long long)d2[1]));
   *nelem = d2[0];
   if (n_layer) TRY(cell_h5_dims(path, g, "layer", 1, n_layer));
   if (n_arc) {

@@ -1,7 +1,7 @@
 /* output_impl.h -- what the files of the output module share (private to output_file.c,
- * output_write.c, output_read.c, xdmf.c and output_cmd.c): the file's conventions, the
- * stage list, the history table and the Gauss-point compound.  The layout itself is in
- * output_file.c. */
+ * output_write.c, output_read.c, xdmf.c and output_cmd.c; report.c and validate.c open
+ * files with cell_out_open too): the file's conventions, the stage list, the history
+ * table and the Gauss-point compound.  The layout itself is in output_file.c. */
 #ifndef CELL_OUTPUT_IMPL_H
 #define CELL_OUTPUT_IMPL_H
 
@@ -57,6 +57,10 @@ int cell_out_check_gp(const char *file, hid_t loc, const mat_state *gp, size_t n
 
 /* Write the XDMF of the open file f (path `path`) to its companion path (xdmf.c). */
 int cell_out_write_xdmf(const char *path, hid_t f);
+
+/* Result k (cell_result_field) of the group /results: *has = 0 when the file does not
+ * define it, else *v, read as the schema's type (a double, or an int where has < 0). */
+int cell_out_read_result(const char *file, hid_t res, int k, double *v, int *has);
 
 /* The mesh size of an open file (n_arc, n_layer may be NULL). */
 int cell_out_mesh_dims(const char *path, hid_t f, hsize_t *nnode, hsize_t *nelem,

@@ -13,6 +13,7 @@
 #include "cell.h"
 #include "cw_err.h"
 #include "h5io.h"
+#include "output_impl.h"
 
 /* The scene keys a study varies: the first columns. */
 static const char *const KEYS[] = {"geometry.hoop_elements", "geometry.layer_thickness",
@@ -56,12 +57,10 @@ static int report_file(const char *file, FILE *out)
   cell_h5_close(g);
   g = open_if(file, f, "results");
   for (int k = 0; k < CELL_NRESULTS; k++) {
-    const char *name = cell_result_field(k)->name;
     double v;
-    if (g >= 0 && H5Aexists(g, name) > 0 && cell_h5_read_double(file, g, name, &v) == 0)
-      fprintf(out, ",%.6g", v);
-    else
-      fprintf(out, ",");
+    int has;
+    if (cell_out_read_result(file, g, k, &v, &has) == 0 && has) fprintf(out, ",%.6g", v);
+    else fprintf(out, ",");
   }
   cell_h5_close(g);
   /* the stages in run order, each with its status */

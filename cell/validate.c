@@ -48,6 +48,7 @@
 #include "cw_err.h"
 #include "h5io.h"
 #include "output.h"
+#include "output_impl.h"
 
 int cell_hertz_compare(const cell_scene *sc, const cell_stage_record *r, int row,
                        cell_hertz_cmp *out)
@@ -489,8 +490,7 @@ static herr_t collect_attr(hid_t loc, const char *name, const H5A_info_t *info, 
 {
   (void)info;
   scene_sets *s = data;
-  hid_t a = -1, t = -1, mt = -1;
-  char *val = NULL, *fixed = NULL;
+  char *str = NULL;
   if (s->n == s->cap) {
     int cap = s->cap ? 2 * s->cap : 64;
     char **v = realloc(s->sets, (size_t)cap * sizeof(*v));
@@ -498,81 +498,32 @@ static herr_t collect_attr(hid_t loc, const char *name, const H5A_info_t *info, 
     s->sets = v;
     s->cap = cap;
   }
-  if ((a = H5Aopen(loc, name, H5P_DEFAULT)) < 0 || (t = H5Aget_type(a)) < 0 ||
-      H5Tget_class(t) != H5T_STRING) {
-    s->rc = CW_ERROR(CW_ERR_INPUT, "%s: /scene attribute %s is not a string", s->path, name);
-    goto fail;
-  }
-  if ((mt = H5Tcopy(H5T_C_S1)) < 0 || H5Tset_cset(mt, H5Tget_cset(t)) < 0) goto lib;
-  const char *str;
-  if (H5Tis_variable_str(t) > 0) {
-    if (H5Tset_size(mt, H5T_VARIABLE) < 0 || H5Aread(a, mt, &val) < 0) goto lib;
-    str = val ? val : "";
-  } else {
-    size_t n = H5Tget_size(t);
-    if (!(fixed = calloc(n + 2, 1))) goto mem;
-    if (H5Tset_size(mt, n + 1) < 0 || H5Tset_strpad(mt, H5T_STR_NULLTERM) < 0 ||
-        H5Aread(a, mt, fixed) < 0)
-      goto lib;
-    str = fixed;
-  }
+  /* the checked reader: one string of sane length, whatever the file holds */
+  if ((s->rc = cell_h5_read_str(s->path, loc, name, &str)) < 0) return -1;
   size_t len = strlen(name) + strlen(str) + 2;
   char *e = malloc(len);
   if (!e) goto mem;
   snprintf(e, len, "%s=%s", name, str);
   s->sets[s->n++] = e;
-  if (val) H5free_memory(val);
-  free(fixed);
-  cell_h5_close(mt);
-  cell_h5_close(t);
-  cell_h5_close(a);
+  free(str);
   return 0;
 mem:
+  free(str);
   s->rc = CW_ERROR(CW_ERR_MEM, "out of memory (scene of %s)", s->path);
-  goto fail;
-lib:
-  s->rc = H5ERR(s->path, -1, name, "read the /scene attribute");
-fail:
-  if (val) H5free_memory(val);
-  free(fixed);
-  cell_h5_close(mt);
-  cell_h5_close(t);
-  cell_h5_close(a);
   return -1;
 }
 
 static int read_scene(const char *path, cell_scene *sc)
 {
   int rc = 0;
-  hid_t f = -1, g = -1, a = -1, t = -1;
+  hid_t f = -1, g = -1;
   scene_sets s = {.path = path};
-  FILE *probe = fopen(path, "rb");
-  if (!probe) return CW_ERROR(CW_ERR_INPUT, "%s: no such file", path);
-  fclose(probe);
-  if (H5Fis_hdf5(path) <= 0) return CW_ERROR(CW_ERR_INPUT, "%s: not an HDF5 file", path);
-  if ((f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT)) < 0)
-    return CW_ERROR(CW_ERR_IO, "%s: HDF5 could not open the file for reading", path);
-  /* written by cellwork? (root attribute program = "cellwork") */
-  int ok = 0;
-  if (H5Aexists(f, "program") > 0 && (a = H5Aopen(f, "program", H5P_DEFAULT)) >= 0) {
-    char *p = NULL;
-    t = H5Tcopy(H5T_C_S1);
-    hid_t ft = H5Aget_type(a);
-    if (ft >= 0 && H5Tis_variable_str(ft) > 0 && H5Tset_cset(t, H5Tget_cset(ft)) >= 0 &&
-        H5Tset_size(t, H5T_VARIABLE) >= 0 &&
-        H5Aread(a, t, &p) >= 0 && p) {
-      ok = strcmp(p, "cellwork") == 0;
-      H5free_memory(p);
-    }
-    cell_h5_close(ft);
-  }
-  if (!ok) FAIL(CW_ERROR(CW_ERR_INPUT, "%s: not a cellwork output file (no program = \"cellwork\")", path));
-  if (H5Lexists(f, "scene", H5P_DEFAULT) <= 0)
-    FAIL(CW_ERROR(CW_ERR_INPUT, "%s: no group /scene", path));
-  if ((g = H5Gopen2(f, "scene", H5P_DEFAULT)) < 0) FAIL(H5ERR(path, -1, "scene", "open group"));
+  /* the one opener of output files: missing, not HDF5, damaged, not cellwork's */
+  TRY(cell_out_open(path, 0, &f));
+  TRY(cell_h5_open(path, f, "scene", 1, &g));
   hsize_t idx = 0;
   if (H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attr, &s) < 0)
-    FAIL(s.rc < 0 ? s.rc : H5ERR(path, -1, "scene", "list the attributes of"));
+    FAIL(s.rc < 0 ? s.rc : H5BAD(path, f, "scene", "list the attributes of"));
   /* every key of the file's scene as an override of the defaults (the scene was valid
    * when the run wrote it; cell_scene_check validates it again) */
   if (cell_scene_load(sc, NULL, s.n, s.sets) != 0)
@@ -581,8 +532,6 @@ static int read_scene(const char *path, cell_scene *sc)
 done:
   for (int i = 0; i < s.n; i++) free(s.sets[i]);
   free(s.sets);
-  cell_h5_close(t);
-  cell_h5_close(a);
   cell_h5_close(g);
   cell_h5_close(f);
   return rc;
