@@ -19,7 +19,8 @@
 enum {
   CELL_EXIT_OK = 0,
   CELL_EXIT_ERROR = 1,   /* an unexpected failure (I/O, library) */
-  CELL_EXIT_INPUT = 2,   /* bad scene or arguments: nothing written */
+  CELL_EXIT_INPUT = 2,   /* bad scene or arguments, or an input file that is missing,
+                            damaged or not a cellwork output: nothing written */
   CELL_EXIT_STOPPED = 3, /* a stage stopped (no convergence): the file holds the last
                             converged state and the diagnosis */
   CELL_EXIT_SIGNAL = 130 /* interrupted: the file holds every completed stage */

@@ -56,9 +56,11 @@ int cell_output_xdmf_path(const char *path, char *buf, size_t n);
 /* (Re)write the XDMF companion from the file's content (every write does it already). */
 int cell_output_write_xdmf(const char *path);
 
-/* The reader commands.  Each returns a process exit status: 0 ok, 2 bad arguments or a
- * file/stage/increment that does not exist or a file that is not a cellwork output (with
- * a message naming it), 1 a failure reading an existing file or writing to out.
+/* The reader commands.  Each returns a process exit status: 0 ok, 2 bad arguments, a
+ * file/stage/increment that does not exist, or a file that is not a cellwork output or
+ * is damaged (truncated, or an object of another type or shape than the layout's; one
+ * message names the file and the object), 1 anything else (out of memory, writing to
+ * out).  Output is printed only once complete: a failure leaves out untouched.
  * info: a human summary (json = 0) or exactly one JSON object (json = 1).
  * history: CSV, a header of the column names, one row per converged increment.
  * profile: CSV "x,p" (side = 0, top plane) or "y,p" (side = 1, side plane) of the arc

@@ -425,12 +425,25 @@ static int cmd_end(int rc, FILE *o)
   return exit_status(rc);
 }
 
+/* The summary is built in memory and printed only once the whole file has been read: a
+ * damaged file gives a message and no output, never half a JSON object. */
 int cell_cmd_info(const char *path, int json, FILE *out)
 {
   cell_h5_quiet q;
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *mem = NULL;
+  int rc;
   cell_h5_quiet_begin(&q);
-  int rc = path && out ? info(path, json, out)
-                       : CW_ERROR(CW_ERR_INPUT, "info: no file given");
+  if (!path || !out) rc = CW_ERROR(CW_ERR_INPUT, "info: no file given");
+  else if (!(mem = open_memstream(&buf, &len))) rc = CW_ERROR(CW_ERR_MEM, "info: out of memory");
+  else {
+    rc = info(path, json, mem);
+    if (fclose(mem) != 0 && rc == 0) rc = CW_ERROR(CW_ERR_MEM, "info: out of memory");
+    if (rc == 0 && fwrite(buf, 1, len, out) != len)
+      rc = CW_ERROR(CW_ERR_IO, "could not write the command's output");
+  }
+  free(buf);
   cell_h5_quiet_end(&q);
   return cmd_end(rc, out ? out : stdout);
 }

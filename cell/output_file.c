@@ -94,9 +94,12 @@
  * (escaped; invalid UTF-8 becomes U+FFFD); other numbers are the shortest form that reads
  * back as the same double.
  *
- * Reader exit statuses (cell_cmd_*): 0 ok; 2 a bad argument or a file, stage or increment
- * that does not exist, or a file that is not a cellwork output (message names it); 1 a
- * failure reading an existing cellwork file or writing the output stream.
+ * Reader exit statuses (cell_cmd_*, and report, uniformity, compare, run --from): 0 ok;
+ * 2 a bad argument, a file, stage or increment that does not exist, or a file that is
+ * not a cellwork output or is damaged -- not HDF5, truncated, foreign, or an object of
+ * another type or shape than the layout's (one message names the file and the object);
+ * 1 anything else (out of memory, writing the output stream).  Readers check every
+ * object against the layout before reading it (h5io.h).
  * =========================================================================================
  *
  * HDF5's automatic error printing is switched off inside every public function (and the
@@ -146,13 +149,23 @@ int cell_out_open(const char *path, int rw, hid_t *f)
   fclose(probe);
   if (H5Fis_hdf5(path) <= 0) return CW_ERROR(CW_ERR_INPUT, "%s: not an HDF5 file", path);
   *f = H5Fopen(path, rw ? H5F_ACC_RDWR : H5F_ACC_RDONLY, H5P_DEFAULT);
+  /* a file that has HDF5's signature but does not open for reading is truncated or
+   * damaged: bad input, like a file that is not HDF5 at all */
+  if (*f < 0 && !rw)
+    return CW_ERROR(CW_ERR_INPUT, "%s: HDF5 could not open the file for reading: it is "
+                    "truncated or damaged", path);
   if (*f < 0)
     return CW_ERROR(CW_ERR_IO, "%s: HDF5 could not open the file %s", path,
                     rw ? "for writing" : "for reading");
   char *prog = NULL;
-  int ok = H5Aexists(*f, "program") > 0 && cell_h5_read_str(path, *f, "program", &prog) == 0 &&
-           strcmp(prog, "cellwork") == 0;
+  int has = H5Aexists(*f, "program") > 0;
+  int rc = has ? cell_h5_read_str(path, *f, "program", &prog) : 0;
+  int ok = rc == 0 && has && strcmp(prog, "cellwork") == 0;
   free(prog);
+  if (rc < 0) {
+    CLOSE(*f);
+    return rc; /* a program attribute that is not one string: its own message */
+  }
   if (!ok) {
     CLOSE(*f);
     return CW_ERROR(CW_ERR_INPUT, "%s: not a cellwork output file (no program = \"cellwork\")",

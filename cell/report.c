@@ -22,57 +22,67 @@ static const char *const KEYS[] = {"geometry.hoop_elements", "geometry.layer_thi
                                    "cohesion.G",             "damage.viscosity"};
 enum { NKEYS = sizeof KEYS / sizeof KEYS[0] };
 
-/* Object obj of file f, opened when it exists (else -1). */
-static hid_t open_if(const char *file, hid_t f, const char *obj)
+/* Group obj of file f into *g when it exists (else -1): a missing group is an empty part
+ * of the row, one that is there but not a readable group is a damaged file. */
+static int open_if(const char *file, hid_t f, const char *obj, hid_t *g)
 {
-  hid_t g = -1;
-  if (H5Lexists(f, obj, H5P_DEFAULT) > 0 && cell_h5_open(file, f, obj, 1, &g) < 0) return -1;
-  return g;
+  *g = -1;
+  return cell_h5_has(f, obj) ? cell_h5_open(file, f, obj, 1, g) : 0;
 }
 
-/* String attribute name of g into buf ("" when absent or unreadable). */
-static void str_attr(const char *file, hid_t g, const char *name, char *buf, size_t n)
+/* String attribute name of g into buf ("" when absent; an error when it is not one
+ * string). */
+static int str_attr(const char *file, hid_t g, const char *name, char *buf, size_t n)
 {
   char *s = NULL;
   buf[0] = '\0';
-  if (g >= 0 && H5Aexists(g, name) > 0 && cell_h5_read_str(file, g, name, &s) == 0)
-    snprintf(buf, n, "%s", s);
+  if (g < 0 || H5Aexists(g, name) <= 0) return 0;
+  CW_CALL(cell_h5_read_str(file, g, name, &s));
+  snprintf(buf, n, "%s", s);
   free(s);
+  return 0;
 }
 
+/* The row of one file (cell_out_open refuses what is not a cellwork output: a foreign
+ * HDF5 file would give an empty row). */
 static int report_file(const char *file, FILE *out)
 {
-  hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) {
-    fprintf(stderr, "cellwork: report: %s: not an HDF5 file\n", file);
-    return 2;
-  }
-  fprintf(out, "%s", file);
+  int rc = 0;
+  hid_t f = -1, g = -1;
   char buf[256];
-  hid_t g = open_if(file, f, "scene");
+  TRY(cell_out_open(file, 0, &f));
+  fprintf(out, "%s", file);
+  TRY(open_if(file, f, "scene", &g));
   for (int k = 0; k < NKEYS; k++) {
-    str_attr(file, g, KEYS[k], buf, sizeof buf);
+    TRY(str_attr(file, g, KEYS[k], buf, sizeof buf));
     fprintf(out, ",%s", buf);
   }
-  cell_h5_close(g);
-  g = open_if(file, f, "results");
+  CLOSE(g);
+  TRY(open_if(file, f, "results", &g));
   for (int k = 0; k < CELL_NRESULTS; k++) {
     double v;
     int has;
-    if (cell_out_read_result(file, g, k, &v, &has) == 0 && has) fprintf(out, ",%.6g", v);
+    TRY(cell_out_read_result(file, g, k, &v, &has));
+    if (has) fprintf(out, ",%.6g", v);
     else fprintf(out, ",");
   }
-  cell_h5_close(g);
-  /* the stages in run order, each with its status */
+  CLOSE(g);
+  /* the stages in run order, each with its status (both attributes are in every stage) */
   fprintf(out, ",\"");
   int first = 1;
   for (int s = 0; s < CELL_STAGE_COUNT; s++) {
     char obj[64], st[32], why[256];
     snprintf(obj, sizeof obj, "stages/%s", cell_stage_name((cell_stage_id)s));
-    if (H5Lexists(f, "stages", H5P_DEFAULT) <= 0 || (g = open_if(file, f, obj)) < 0) continue;
-    str_attr(file, g, "status", st, sizeof st);
-    str_attr(file, g, "reason", why, sizeof why);
-    cell_h5_close(g);
+    if (!cell_h5_has(f, "stages") || !cell_h5_has(f, obj)) continue;
+    TRY(cell_h5_open(file, f, obj, 1, &g));
+    char *sv = NULL;
+    TRY(cell_h5_read_str(file, g, "status", &sv));
+    snprintf(st, sizeof st, "%s", sv);
+    free(sv);
+    TRY(cell_h5_read_str(file, g, "reason", &sv));
+    snprintf(why, sizeof why, "%s", sv);
+    free(sv);
+    CLOSE(g);
     for (char *c = why; *c; c++)
       if (*c == '"') *c = '\'';
     if (strcmp(st, "converged")) fprintf(out, "%s%s: %s (%s)", first ? "" : "; ", obj + 7, st, why);
@@ -80,21 +90,40 @@ static int report_file(const char *file, FILE *out)
     first = 0;
   }
   fprintf(out, "\"\n");
-  H5Fclose(f);
-  return 0;
+done:
+  CLOSE(g);
+  CLOSE(f);
+  return rc;
 }
 
+/* The table is built in memory and printed only when every file has been read: a
+ * damaged or foreign file is named on stderr (every one of them, not only the first),
+ * and the command prints nothing and exits 2 rather than a table missing a run. */
 int cell_cmd_report(int n, char **files, FILE *out)
 {
   cell_h5_quiet q;
+  char *buf = NULL;
+  size_t len = 0;
+  int rc = 0;
+  FILE *mem = open_memstream(&buf, &len);
+  if (!mem) {
+    CW_ERROR(CW_ERR_MEM, "report: out of memory");
+    return CELL_EXIT_ERROR;
+  }
   cell_h5_quiet_begin(&q);
-  fprintf(out, "file");
-  for (int k = 0; k < NKEYS; k++) fprintf(out, ",%s", KEYS[k]);
-  for (int k = 0; k < CELL_NRESULTS; k++) fprintf(out, ",%s", cell_result_field(k)->name);
-  fprintf(out, ",stages\n");
-  int status = 0;
-  for (int i = 0; i < n; i++)
-    if (report_file(files[i], out)) status = 2;
+  fprintf(mem, "file");
+  for (int k = 0; k < NKEYS; k++) fprintf(mem, ",%s", KEYS[k]);
+  for (int k = 0; k < CELL_NRESULTS; k++) fprintf(mem, ",%s", cell_result_field(k)->name);
+  fprintf(mem, ",stages\n");
+  for (int i = 0; i < n; i++) {
+    int r = report_file(files[i], mem);
+    /* bad input outranks any other failure in the exit status: it names what to fix */
+    if (r < 0 && (rc == 0 || r == CW_ERR_INPUT)) rc = r;
+  }
   cell_h5_quiet_end(&q);
-  return status;
+  if (fclose(mem) != 0 && rc == 0) rc = CW_ERROR(CW_ERR_MEM, "report: out of memory");
+  if (rc == 0 && (fwrite(buf, 1, len, out) != len || fflush(out) != 0))
+    rc = CW_ERROR(CW_ERR_IO, "report: could not write the table");
+  free(buf);
+  return rc == 0 ? CELL_EXIT_OK : rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
 }

@@ -238,7 +238,8 @@ static int copy_source(run_ctx *c, cell_stage_id from_id)
     cell_stage_record *r = &c->recs[c->nrec];
     r->id = id;
     int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
-    if (rc < 0) return CELL_EXIT_ERROR;
+    /* a damaged source is bad input, as for its checkpoint */
+    if (rc < 0) return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
     if (rc > 0) continue;
     if (cell_output_copy_stage(o->from_file, o->out, cell_stage_name(id))) return CELL_EXIT_ERROR;
     c->nrec++;

@@ -43,10 +43,10 @@ int cell_cmd_uniformity(const char *path, const char *stage, FILE *out)
   cell_stage_record r;
   memset(&r, 0, sizeof r);
   int rc = cell_output_read_stage(path, stage, &r);
+  if (rc > 0) rc = CW_ERROR(CW_ERR_INPUT, "%s: no stage \"%s\"", path, stage);
   if (rc) {
-    if (rc > 0) fprintf(stderr, "cellwork: %s: no stage '%s'\n", path, stage);
     cell_record_free(&r);
-    return 2;
+    return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
   }
   fprintf(out, "increment,RD,a_top,a_side,top_max_over_min,top_smoothed_max_over_min,top_mean_p,"
                "side_max_over_min,side_smoothed_max_over_min,side_mean_p\n");
