@@ -352,7 +352,8 @@ static int read_source(run_ctx *c, cell_stage_id from_id)
     cell_stage_record *r = &c->recs[c->nrec];
     r->id = id;
     int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
-    if (rc < 0) return CELL_EXIT_INPUT;
+    /* a damaged source is bad input, as for its checkpoint */
+    if (rc < 0) return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
     if (rc > 0) continue;
     c->nrec++;
   }
@@ -427,9 +428,9 @@ static int setup(run_ctx *c, cell_scene *sc, cell_stage_id *from_id, cell_stage_
   if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
   if (o->from_stage) {
     c->have_base = 1;
-    if (cell_output_read_checkpoint(o->from_file, o->from_stage, c->mesh, &c->base) ||
-        cell_model_load(c->md, &c->base))
-      return CELL_EXIT_INPUT;
+    int e = cell_output_read_checkpoint(o->from_file, o->from_stage, c->mesh, &c->base);
+    if (e) return e == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
+    if (cell_model_load(c->md, &c->base)) return CELL_EXIT_INPUT;
     if ((st = read_source(c, *from_id))) return st;
   }
   if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
