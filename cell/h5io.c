@@ -539,8 +539,10 @@ int cell_h5_links(const char *file, hid_t loc, char ***out, int *n)
       for (int k = 0; k < *n; k++) free(v[k]);
       free(v);
       *n = 0;
-      return len < 0 ? H5BAD(file, loc, NULL, "list the links of")
-                     : CW_ERROR(CW_ERR_INPUT, "%s: a link name is too long", file);
+      if (len < 0) return H5BAD(file, loc, NULL, "list the links of");
+      if ((size_t)len >= sizeof(nm))
+        return CW_ERROR(CW_ERR_INPUT, "%s: a link name is too long", file);
+      return CW_ERROR(CW_ERR_MEM, "out of memory (a link name)");
     }
     (*n)++;
   }

@@ -3,9 +3,10 @@
 # AFBIN is cellwork linked with tests/allocfail/wrap.c (ASan+UBSan); BIN the normal
 # binary, used to check files.  For a small run and for each reader command on its
 # output, the allocations are counted, and then each one in turn (k = 1 .. count) is made
-# to fail.  Each must end cleanly: exit status 1 (or 0 when the failed allocation had a
-# fallback), a message on stderr, no sanitizer report, and the output valid (`info`
-# reads it) or absent, with no working copy or lock left.  Prints, per command, the
+# to fail.  Each must end cleanly: exit status 1 -- out of memory is not bad input (2) --
+# or 0 where the failed allocation has a fallback (counted and printed), a message on
+# stderr, no sanitizer report, and the output valid (`info` reads it) or absent, with no
+# working copy or lock left.  Prints, per command, the
 # allocation sites reached and the failures; any unclean end is shown and fails.
 set -u
 af=$1
@@ -26,27 +27,29 @@ check() { # name, then the command (with OUT for the output of a run)
   rc0=$?
   n=$(cat "$dir/count" 2>/dev/null || echo 0)
   fails=0
+  fellback=0
   k=1
   while [ "$k" -le "$n" ]; do
     rm -f "$dir/out.h5" "$dir/out.xdmf"
     CW_FAIL_ALLOC=$k "$af" "$@" >/dev/null 2>"$dir/err"
     rc=$?
     ok=1
-    case $rc in 0|1|2) ;; *) ok=0 ;; esac
+    case $rc in 0|1) ;; *) ok=0 ;; esac
     if grep -q -E "ERROR: AddressSanitizer|ERROR: LeakSanitizer|runtime error:" "$dir/err"; then ok=0; fi
     if [ "$rc" -ne 0 ] && ! [ -s "$dir/err" ]; then ok=0; fi
     if [ -e "$dir/out.h5" ] && ! "$bin" info "$dir/out.h5" >/dev/null 2>&1; then ok=0; fi
     if [ -e "$dir/out.h5.part" ] || [ -e "$dir/out.h5.lock" ]; then ok=0; fi
-    [ "$rc" -ne 0 ] && fails=$((fails + 1))
+    [ "$rc" -eq 1 ] && fails=$((fails + 1))
+    [ "$rc" -eq 0 ] && fellback=$((fellback + 1))
     if [ $ok -eq 0 ]; then
       bad=$((bad + 1))
       echo "UNCLEAN: $name, allocation $k of $n: exit $rc"
-      head -c 1500 "$dir/err"
+      grep -v "^    #" "$dir/err" | head -12
       rm -f "$dir/out.h5.part" "$dir/out.h5.lock"
     fi
     k=$((k + 1))
   done
-  echo "allocfail: $name: $n allocations (unfailed exit $rc0), $fails failed runs, all checked"
+  echo "allocfail: $name: $n allocation sites reached, each failed once: $fails ended with exit 1, $fellback with exit 0 (a fallback)"
 }
 check "run" $run -o "$dir/out.h5"
 check "info" info "$dir/ref.h5"
