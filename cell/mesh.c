@@ -50,6 +50,11 @@
  *     0.05..0.2, core_growth 0.1..0.3) 57 needed the pairing, 7 a re-mesh, none more
  *     than 4 attempts; the worst core had a minimum scaled Jacobian of 0.51.
  *
+ * Scale.  gmsh meshes the cell at unit radius (lengths over R: t / R, core_size, the size
+ * law) and the nodes are scaled by R afterwards, so that the mesh of any R is the mesh of
+ * R = 1 scaled (to rounding), and gmsh never sees R itself: its geometric tolerances are
+ * absolute, and with R = 9.2e18 or 1e20 (1e14 was fine) meshing never returned.
+ *
  * After meshing: nodes renumbered 0..n-1 in gmsh's node order (only nodes used by an
  * element), the outer and inner arc nodes snapped to the exact radius at the exact
  * angle k pi / (2N), the axis nodes to y = 0 / x = 0, every element counter-clockwise.
@@ -112,12 +117,13 @@ typedef struct {
   double scale; /* factor on the size away from the arc (re-meshing attempts) */
 } size_law;
 
+/* The size law of the cell at unit radius (the mesh is made there: see mesh_model). */
 static void law_init(size_law *L, const cell_scene *s)
 {
-  L->Ri = s->radius - s->layer_thickness;
+  L->Ri = 1.0 - s->layer_thickness / s->radius;
   L->h = 0.5 * CELL_PI * L->Ri / s->hoop_elements;
   L->g = s->core_growth;
-  L->Hc = s->core_size * s->radius > L->h ? s->core_size * s->radius : L->h;
+  L->Hc = s->core_size > L->h ? s->core_size : L->h;
   L->scale = 1.0;
 }
 
@@ -164,7 +170,8 @@ static double size_callback(int dim, int tag, double x, double y, double z, void
 
 typedef struct {
   int N;                /* elements along the arc */
-  double R, t, Ri;      /* radius, layer thickness, R - t */
+  double R, t, Ri;      /* radius, layer thickness, R - t: of the scene, for the snapping
+                           of the nodes once scaled (gmsh's model is at unit radius) */
   int arc_out, arc_in;  /* curve tags */
   int s_core, s_layer;  /* surface tags */
   int nx, ny;           /* segments on the core's x and y axis edges */
@@ -250,19 +257,20 @@ static int add_axis(const size_law *L, int axis, int na, int pa, int p0, int *ct
   return rc;
 }
 
-/* Build the geometry and its meshing constraints.  T->cx, T->cy are allocated here. */
+/* Build the geometry of the cell at unit radius and its meshing constraints.  T->cx,
+ * T->cy are allocated here. */
 static int build_geometry(const cell_scene *s, size_law *L, model_tags *T)
 {
   int ierr = 0;
-  const double R = s->radius;
+  const double R = 1.0; /* the unit of length */
   const int N = s->hoop_elements;
 
   law_init(L, s);
   const double Ri = L->Ri;
   T->N = N;
-  T->R = R;
+  T->R = s->radius;
   T->t = s->layer_thickness;
-  T->Ri = Ri;
+  T->Ri = s->radius - s->layer_thickness;
   int n = (int)floor(law_phi(L, Ri) + 0.5);
   if (n < 1) n = 1;
   T->nx = n;
@@ -936,10 +944,11 @@ static int finish(const model_tags *T, const raw_mesh *r, cell_mesh *m)
   m->eset = malloc(sizeof(int) * (size_t)r->ne);
   int rc = (m->X && m->conn && m->eset) ? CW_OK : CW_ERROR(CW_ERR_MEM, "out of memory (mesh)");
   if (rc == CW_OK) {
+    /* the unit-radius mesh scaled to R; the arcs and axes are snapped at R below */
     for (size_t i = 0; i < r->n; i++)
       if (cidx[i] >= 0) {
-        m->X[2 * cidx[i]] = r->x[2 * i];
-        m->X[2 * cidx[i] + 1] = r->x[2 * i + 1];
+        m->X[2 * cidx[i]] = T->R * r->x[2 * i];
+        m->X[2 * cidx[i] + 1] = T->R * r->x[2 * i + 1];
       }
     for (int e = 0; e < r->ne; e++) {
       for (int a = 0; a < 4; a++) m->conn[4 * e + a] = cidx[r->c[4 * e + a]];

@@ -416,6 +416,41 @@ static void test_repeatable(void **state)
   cell_mesh_destroy(NULL);
 }
 
+/* The radius is the unit of length: the mesh of radius R is the unit-radius mesh scaled
+ * by R, bit for bit at R = 1024 (a power of 2 scales exactly), to rounding at 1e-20 and
+ * 1e20 (gmsh meshed R = 9.2e18 and 1e20 forever when it saw R itself). */
+static void test_scaled(void **state)
+{
+  (void)state;
+  const double radii[] = {1024.0, 1e-20, 1e20};
+  mesh_case c1 = {"", 24, 1.0, 1.0 / 30, 0};
+  cell_scene s1;
+  scene_for(&c1, &s1);
+  cell_mesh *one = NULL;
+  assert_int_equal(cell_mesh_create(&s1, &one), 0);
+  for (size_t r = 0; r < sizeof radii / sizeof radii[0]; r++) {
+    const double R = radii[r];
+    mesh_case c = {"", 24, R, R / 30, 0};
+    cell_scene s;
+    scene_for(&c, &s);
+    cell_mesh *m = NULL;
+    assert_int_equal(cell_mesh_create(&s, &m), 0);
+    check_mesh(m, &c);
+    CHECK_INT("nodes", m->nnode, one->nnode);
+    CHECK_INT("elements", m->nelem, one->nelem);
+    assert_memory_equal(m->conn, one->conn, sizeof(int) * 4 * (size_t)m->nelem);
+    assert_memory_equal(m->arc, one->arc, sizeof(int) * (size_t)m->n_arc);
+    assert_memory_equal(m->layer, one->layer, sizeof(int) * (size_t)m->n_layer);
+    const double tol = R == 1024.0 ? 0 : 1e-15; /* a few roundings of coordinates <= 1 */
+    for (int i = 0; i < 2 * m->nnode; i++)
+      if (!(fabs(m->X[i] / R - one->X[i]) <= tol))
+        fail_msg("R = %g: coordinate %d over R computed %.17g, expected %.17g (R = 1), "
+                 "tolerance %g", R, i, m->X[i] / R, one->X[i], tol);
+    cell_mesh_destroy(&m);
+  }
+  cell_mesh_destroy(&one);
+}
+
 /* ---- error paths ------------------------------------------------------------------------ */
 
 typedef struct {
@@ -600,7 +635,7 @@ int main(void)
     {"N=51 R=1 t=R/30 (re-meshed)", 51, 1.0, 1.0 / 30, 0},
   };
   enum { NC = sizeof cases / sizeof cases[0] };
-  struct CMUnitTest tests[NC + 4];
+  struct CMUnitTest tests[NC + 5];
   for (int i = 0; i < NC; i++) {
     tests[i].name = cases[i].name;
     tests[i].test_func = test_case;
@@ -608,8 +643,9 @@ int main(void)
     tests[i].teardown_func = NULL;
     tests[i].initial_state = &cases[i];
   }
-  const struct CMUnitTest more[4] = {
+  const struct CMUnitTest more[5] = {
     cmocka_unit_test(test_repeatable),
+    cmocka_unit_test(test_scaled),
     cmocka_unit_test(test_bad_scenes),
     cmocka_unit_test(test_write_errors),
     cmocka_unit_test(test_check_errors),
