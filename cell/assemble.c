@@ -263,11 +263,17 @@ int cell_model_assemble(cell_model *md, int tangent)
     }
   }
   /* identity rows of the equations that are not live; the prescribed force of a live
-   * force-controlled plane (compressive positive: r_p = sum f_int + F) */
+   * force-controlled plane (compressive positive: r_p = sum f_int + F).  The identity is
+   * scaled like the stiffness (E per unit thickness in plane strain, E R in axisymmetry:
+   * 1 at R = 1): GMRES preconditioned by the factorization of an earlier tangent, whose
+   * tied nodes differ, then sees the same system at any R; with a plain 1 the
+   * axisymmetric iterates at R = 1024 differed from R = 1 from the second Newton
+   * iteration on (plane strain, whose stiffness does not scale, was bitwise the same) */
+  const double one = md->kind == CW_AXISYMMETRIC ? md->sc->radius : 1;
   for (int d = 0; d < md->ndof; d++)
     if (md->route[d] != d) {
       md->rhs[d] = 0;
-      if (tangent) md->Ax[md->diag[d]] = 1;
+      if (tangent) md->Ax[md->diag[d]] = one;
     }
   for (int p = 0; p < 2; p++) {
     int k = md->ndof + p;
@@ -278,7 +284,7 @@ int cell_model_assemble(cell_model *md, int tangent)
       if (tangent) {
         /* a dead plane equation: clear the row and column it might have received and
          * put 1 on the diagonal */
-        md->Ax[md->diag[k]] = 1;
+        md->Ax[md->diag[k]] = one;
       }
     }
   }
