@@ -13,12 +13,11 @@
  *   - leading white space is ignored (no continuation lines: a value is one line);
  *   - lists of numbers are comma separated, stage lists space separated;
  *   - `none` is the value of the compaction target that is not used (rd or
- *     contact_radius).
+ *     contact_radius);
+ *   - a line holds at most SCENE_LINE_MAX (4096) characters, a file at most
+ *     SCENE_SIZE_MAX (1 MiB) bytes, no NUL byte.
  * The first error ends the load: one line "PATH:LINE: [section] key: message".
  */
-#ifndef _POSIX_C_SOURCE
-#define _POSIX_C_SOURCE 200809L /* getline */
-#endif
 #include "scene.h"
 
 #include <ctype.h>
@@ -30,7 +29,6 @@
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/types.h>
 
 #include <ini.h>
 
@@ -41,6 +39,11 @@
 #define VALUE_MAX 2048                    /* one formatted value (lists included) */
 #define PIECE_MAX 128                     /* one entry of a list */
 #define NAMES_MAX 4 /* names of an enumeration key (the stages: stage_table.c) */
+/* A scene is a few kB (studies/default.ini: 5 kB, its longest line 115 characters; a full
+ * list of 32 numbers with a comment fits in 1500): a longer line or a larger file is not a
+ * scene (`cellwork run /dev/zero` grew by 200 MB/s before these limits). */
+#define SCENE_LINE_MAX 4096      /* characters of one line, its end excluded */
+#define SCENE_SIZE_MAX (1 << 20) /* bytes of a scene file: 1 MiB */
 
 /* Enumerations are stored through memcpy of an int: they must have the size of one. */
 _Static_assert(sizeof(cw_kind) == sizeof(int), "cw_kind must have the size of int");
@@ -1100,8 +1103,8 @@ typedef struct {
   cell_scene *s;
   const char *path; /* the file, for messages */
   FILE *fp;
-  char *raw;        /* the current line, whole (getline) */
-  size_t rawcap;
+  char raw[SCENE_LINE_MAX + 1]; /* the current line, whole, without its end */
+  long bytes;       /* read from the file so far */
   char *cur;        /* the current line without leading white space */
   int lineno;
   int long_line;    /* the current line did not fit inih's buffer */
@@ -1206,24 +1209,55 @@ static void apply_key(load_ctx *c, int src, int line, const char *section, const
   c->numeric[src][k] = keys[k].none_ok && strcmp(value, "none") != 0;
 }
 
+/* The next line of the file into c->raw, without its end ("\n", "\r\n"), numbered in
+ * c->lineno: 1, or 0 at the end of the file or after an error (recorded).  Bounded: a
+ * line of more than SCENE_LINE_MAX characters, a file of more than SCENE_SIZE_MAX bytes or
+ * a NUL byte ends the load at once, whatever the file holds after it. */
+static int read_line(load_ctx *c)
+{
+  const char *sec = c->section[0] ? c->section : NULL;
+  size_t n = 0;
+  int ch = EOF;
+  c->lineno++;
+  errno = 0;
+  while ((ch = getc(c->fp)) != EOF && ch != '\n') {
+    if (++c->bytes > SCENE_SIZE_MAX) {
+      fail(c, c->path, c->lineno, sec, NULL,
+           "scene file too large: more than %d bytes (a scene is a few kB)", SCENE_SIZE_MAX);
+      return 0;
+    }
+    if (ch == '\0') {
+      fail(c, c->path, c->lineno, sec, NULL, "line contains a NUL byte");
+      return 0;
+    }
+    if (n == SCENE_LINE_MAX) {
+      fail(c, c->path, c->lineno, sec, NULL, "line too long: more than %d characters",
+           SCENE_LINE_MAX);
+      return 0;
+    }
+    c->raw[n++] = (char)ch;
+  }
+  if (ch == EOF && ferror(c->fp)) {
+    fail(c, c->path, 0, NULL, NULL, "cannot read scene file: %s", strerror(errno));
+    return 0;
+  }
+  if (ch == '\n' && ++c->bytes > SCENE_SIZE_MAX) {
+    fail(c, c->path, c->lineno, sec, NULL,
+         "scene file too large: more than %d bytes (a scene is a few kB)", SCENE_SIZE_MAX);
+    return 0;
+  }
+  if (ch == EOF && n == 0) return 0;
+  if (n > 0 && c->raw[n - 1] == '\r') n--;
+  c->raw[n] = '\0';
+  return 1;
+}
+
 /* inih's reader: one whole line per call, counted; sections and the shape of a line are
  * checked here, where the line number is known. */
 static char *scene_reader(char *str, int num, void *stream)
 {
   load_ctx *c = stream;
-  if (c->failed) return NULL;
-  errno = 0;
-  ssize_t len = getline(&c->raw, &c->rawcap, c->fp);
-  if (len < 0) {
-    if (ferror(c->fp)) fail(c, c->path, 0, NULL, NULL, "cannot read scene file: %s", strerror(errno));
-    return NULL;
-  }
-  c->lineno++;
-  while (len > 0 && (c->raw[len - 1] == '\n' || c->raw[len - 1] == '\r')) c->raw[--len] = '\0';
-  if ((size_t)len != strlen(c->raw)) {
-    fail(c, c->path, c->lineno, NULL, NULL, "line contains a NUL byte");
-    return NULL;
-  }
+  if (c->failed || !read_line(c)) return NULL;
   char *p = c->raw;
   if (c->lineno == 1 && (unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB &&
       (unsigned char)p[2] == 0xBF)
@@ -1315,8 +1349,6 @@ static void load_file(load_ctx *c, const char *path)
     fail(c, path, 0, NULL, NULL, "cannot read scene file (inih error %d)", rc);
   fclose(c->fp);
   c->fp = NULL;
-  free(c->raw);
-  c->raw = NULL;
 }
 
 static void load_sets(load_ctx *c, int nsets, char **sets)

@@ -9,8 +9,9 @@
  *
  * Covered: every bad scene of tests/scenes/bad (exit 2, its message with file, line and
  * key, nothing on stdout, no file written); bad overrides, arguments and restarts (exit
- * 2, nothing written); `mesh` (a Gmsh 4.1 file); a tiny real run read back with `info
- * --json` (checked with /usr/bin/python3's json), `history --csv` and `profile --csv`;
+ * 2, nothing written); scenes without end (/dev/zero, a stream without a line end: exit
+ * 2 at once); `mesh` (a Gmsh 4.1 file); a tiny real run read back with `info --json`
+ * (checked with /usr/bin/python3's json), `history --csv` and `profile --csv`;
  * a restart (--from); an interrupted run (SIGTERM after the first stage: exit 130 and a
  * readable file holding that stage); `version` and `keys`.
  *
@@ -1015,6 +1016,29 @@ static void test_bad_from(void **state)
   batch_check(b);
 }
 
+/* A "scene" without end: /dev/zero (a NUL at once), a stream of 10 kB without a line
+ * end on stdin (the line limit): exit 2 at once, one line naming the file and line 1,
+ * nothing written.  The line buffer had no limit: `run /dev/zero` grew by 200 MB/s until
+ * the deadline killed it. */
+static void test_endless_scene(void **state)
+{
+  tcase *t = *state;
+  size_t n = 10000;
+  char *stream = malloc(n + 1);
+  assert_non_null(stream);
+  memset(stream, 'a', n);
+  stream[n] = '\0';
+  batch *b = batch_new(t);
+  batch_add(b, "/dev/zero:1: line contains a NUL byte", "run", "/dev/zero", "-o", "@OUT",
+            NULL);
+  batch_add(b, "/dev/stdin:1: line too long: more than 4096 characters", "run", "/dev/stdin",
+            "-o", "@OUT", NULL);
+  b->c[1].input = stream;
+  for (int k = 0; k < b->n; k++) b->c[k].timeout = 10;
+  batch_check(b);
+  free(stream);
+}
+
 /* ---- mesh -------------------------------------------------------------------------------- */
 
 static void test_mesh(void **state)
@@ -1709,6 +1733,7 @@ int main(void)
       T(test_bad_count),
       T(test_bad_arguments),
       T(test_bad_overrides),
+      T(test_endless_scene),
       T(test_mesh),
       T(test_run_tiny),
       T(test_info_json),

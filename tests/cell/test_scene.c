@@ -563,6 +563,53 @@ static void test_missing_file(void **state)
   load_fails(SCENES, 0, NULL, SCENES ": ", "cannot read scene file");
 }
 
+/* A line or a file longer than a scene can be is refused at its line, without reading
+ * on (`run /dev/zero` grew by 200 MB/s): a line of 4097 characters (4096 pass), a file of
+ * more than 1 MiB (of comment lines), a NUL byte. */
+static void test_limits(void **state)
+{
+  (void)state;
+  char tmp[64];
+  temp_name(tmp, sizeof tmp);
+  char prefix[128];
+  size_t n = 4096;
+  char *text = malloc(2 * n + 64);
+  assert_non_null(text);
+  /* 4096 characters: a comment line that fits, then the key on line 3 */
+  memset(text, '#', n);
+  snprintf(text + n, 64, "\n[geometry]\nradius = 1\n");
+  write_file(tmp, text);
+  cell_scene s;
+  load_ok(&s, tmp, 0, NULL);
+  /* 4097 characters on line 2 */
+  snprintf(text, 64, "[geometry]\nradius = ");
+  size_t k = strlen(text);
+  memset(text + k, '1', n + 1 - strlen("radius = "));
+  text[k + n + 1 - strlen("radius = ")] = '\0';
+  write_file(tmp, text);
+  snprintf(prefix, sizeof prefix, "%s:2: [geometry]: ", tmp);
+  load_fails(tmp, 0, NULL, prefix, "line too long: more than 4096 characters");
+  free(text);
+  /* 1 MiB and one byte, in lines of 100 */
+  FILE *f = fopen(tmp, "w");
+  assert_non_null(f);
+  for (int i = 0; i < (1 << 20) / 100; i++) fprintf(f, "# %97d\n", i);
+  fprintf(f, "# %175d\n", 0);
+  fclose(f);
+  snprintf(prefix, sizeof prefix, "%s:10486: ", tmp);
+  load_fails(tmp, 0, NULL, prefix, "scene file too large: more than 1048576 bytes");
+  /* a NUL byte */
+  f = fopen(tmp, "w");
+  assert_non_null(f);
+  fputs("[geometry]\nradius = 1", f);
+  fputc('\0', f);
+  fputs("\n", f);
+  fclose(f);
+  snprintf(prefix, sizeof prefix, "%s:2: [geometry]: ", tmp);
+  load_fails(tmp, 0, NULL, prefix, "line contains a NUL byte");
+  remove(tmp);
+}
+
 /* ---- foreach and the round trip ------------------------------------------------------- */
 
 static void roundtrip(const cell_scene *s, const char *what)
@@ -834,6 +881,7 @@ int main(void)
       cmocka_unit_test(test_overrides),
       cmocka_unit_test(test_override_errors),
       cmocka_unit_test(test_missing_file),
+      cmocka_unit_test(test_limits),
       cmocka_unit_test(test_roundtrip),
       cmocka_unit_test(test_foreach_stops),
       cmocka_unit_test(test_keys_md),
