@@ -578,6 +578,36 @@ static void names_text(const scene_key *k, const char *quote, char *buf, size_t 
 
 /* ---- parsing values ------------------------------------------------------------------- */
 
+/* Numbers are decimal: [sign] digits [. digits] [e|E [sign] digits], with a digit before
+ * the exponent.  strtod alone also reads C's hexadecimal floats (0x1p3 = 8), which
+ * integers (strtol in base 10) do not: "0x10" was a number but not an integer.  One
+ * syntax for both, the one a scene and its echo (cell_scene_foreach) are written in. */
+static int is_decimal(const char *v)
+{
+  const char *p = v + (*v == '+' || *v == '-');
+  int digits = 0;
+  while (isdigit((unsigned char)*p)) p++, digits++;
+  if (*p == '.') {
+    p++;
+    while (isdigit((unsigned char)*p)) p++, digits++;
+  }
+  if (!digits) return 0;
+  if (*p == 'e' || *p == 'E') {
+    p++;
+    p += *p == '+' || *p == '-';
+    if (!isdigit((unsigned char)*p)) return 0;
+    while (isdigit((unsigned char)*p)) p++;
+  }
+  return *p == '\0';
+}
+
+/* "0x..." or "-0X...": C's hexadecimal notation, for the message. */
+static int looks_hex(const char *v)
+{
+  const char *p = v + (*v == '+' || *v == '-');
+  return p[0] == '0' && (p[1] == 'x' || p[1] == 'X');
+}
+
 static int parse_double(const char *v, double *out, char *msg, size_t n)
 {
   char e[64];
@@ -590,6 +620,13 @@ static int parse_double(const char *v, double *out, char *msg, size_t n)
   double x = strtod(v, &end);
   if (end == v || *end) {
     snprintf(msg, n, "'%s' is not a number", echo(v, e, sizeof e));
+    return -1;
+  }
+  /* inf and nan are words strtod reads: told apart below, as not finite */
+  const char *w = v + (*v == '+' || *v == '-');
+  if (!isalpha((unsigned char)*w) && !is_decimal(v)) {
+    snprintf(msg, n, "'%s' is not a decimal number%s", echo(v, e, sizeof e),
+             looks_hex(v) ? " (hexadecimal is not read)" : "");
     return -1;
   }
   if (!isfinite(x)) {
@@ -616,7 +653,8 @@ static int parse_int(const char *v, int *out, char *msg, size_t n)
   char *end;
   long x = strtol(v, &end, 10);
   if (end == v || *end) {
-    snprintf(msg, n, "'%s' is not an integer", echo(v, e, sizeof e));
+    snprintf(msg, n, "'%s' is not %s", echo(v, e, sizeof e),
+             looks_hex(v) ? "a decimal integer (hexadecimal is not read)" : "an integer");
     return -1;
   }
   if (errno == ERANGE || x > INT_MAX || x < INT_MIN) {
