@@ -1109,24 +1109,11 @@ static int write_msh(const cell_mesh *m, const char *path)
 
 /* ---- the public functions ------------------------------------------------------------ */
 
-static int check_scene(const cell_scene *s)
+double cell_mesh_core_estimate(const cell_scene *s)
 {
-  CW_CHECK(s, CW_ERR_INPUT, "mesh: no scene");
-  CW_CHECK(isfinite(s->radius) && s->radius > 0, CW_ERR_INPUT,
-           "mesh: radius must be > 0 (got %g)", s->radius);
-  CW_CHECK(isfinite(s->layer_thickness) && s->layer_thickness > 0 &&
-               s->layer_thickness < s->radius, CW_ERR_INPUT,
-           "mesh: layer_thickness must be in (0, R) (got %g, R = %g)", s->layer_thickness,
-           s->radius);
-  CW_CHECK(s->hoop_elements >= 4 && s->hoop_elements <= 100000, CW_ERR_INPUT,
-           "mesh: hoop_elements must be in [4, 100000] (got %d)", s->hoop_elements);
-  CW_CHECK(isfinite(s->core_size) && s->core_size > 0, CW_ERR_INPUT,
-           "mesh: core_size must be > 0 (got %g)", s->core_size);
-  CW_CHECK(isfinite(s->core_growth) && s->core_growth >= 0, CW_ERR_INPUT,
-           "mesh: core_growth must be >= 0 (got %g)", s->core_growth);
-  /* The core has about (pi/2) Ri * integral_0^Ri dd / size(d)^2 elements, which grows
-   * like N / g: a tiny g with a fine arc is millions of elements, a scene error rather
-   * than a long wait. */
+  /* The core has about (pi/2) Ri * integral_0^Ri dd / size(d)^2 elements (unit radius),
+   * which grows like N / g: within a factor 2 of what gmsh makes (N = 1080 and the
+   * defaults: 7146 against 8.4k; N = 240, g = 0: 36669 against 21.5k). */
   size_law L;
   law_init(&L, s);
   double J;
@@ -1136,10 +1123,33 @@ static int check_scene(const cell_scene *s)
   } else {
     J = L.Ri / (L.h * L.h);
   }
-  double est = 0.5 * CELL_PI * L.Ri * J;
-  CW_CHECK(est < 2e6, CW_ERR_INPUT,
+  return 0.5 * CELL_PI * L.Ri * J;
+}
+
+/* The scene's geometry within what the mesher honours (the scene's own ranges, scene.c,
+ * for a scene built in code). */
+static int check_scene(const cell_scene *s)
+{
+  CW_CHECK(s, CW_ERR_INPUT, "mesh: no scene");
+  CW_CHECK(isfinite(s->radius) && s->radius > 0, CW_ERR_INPUT,
+           "mesh: radius must be > 0 (got %g)", s->radius);
+  CW_CHECK(isfinite(s->layer_thickness) && s->layer_thickness > 0 &&
+               s->layer_thickness < s->radius, CW_ERR_INPUT,
+           "mesh: layer_thickness must be in (0, R) (got %g, R = %g)", s->layer_thickness,
+           s->radius);
+  CW_CHECK(s->hoop_elements >= 4 && s->hoop_elements <= CELL_MESH_MAX_N, CW_ERR_INPUT,
+           "mesh: hoop_elements must be in [4, %d] (got %d)", CELL_MESH_MAX_N,
+           s->hoop_elements);
+  CW_CHECK(isfinite(s->core_size) && s->core_size > 0 && s->core_size <= 1, CW_ERR_INPUT,
+           "mesh: core_size must be in (0, 1] (got %g)", s->core_size);
+  CW_CHECK(s->core_growth >= 0 && s->core_growth <= CELL_MESH_MAX_GROWTH, CW_ERR_INPUT,
+           "mesh: core_growth must be in [0, %g] (got %g)", CELL_MESH_MAX_GROWTH,
+           s->core_growth);
+  double est = cell_mesh_core_estimate(s);
+  CW_CHECK(est <= CELL_MESH_MAX_CORE, CW_ERR_INPUT,
            "mesh: core_growth %g, core_size %g with %d arc elements would need about %.3g "
-           "core elements", s->core_growth, s->core_size, s->hoop_elements, est);
+           "core elements (at most %s)", s->core_growth, s->core_size, s->hoop_elements, est,
+           CELL_MESH_MAX_CORE_TEXT);
   return CW_OK;
 }
 

@@ -31,6 +31,30 @@ typedef struct {
   double radius, thickness; /* R, t */
 } cell_mesh;
 
+/* What the mesher honours, found by meshing at the edges (scene.c takes these as the
+ * admissible ranges, so that a scene that loads meshes):
+ *  - core_growth above 0.3 fails for some N: a steep core leaves triangles that Blossom
+ *    and our pairing cannot match, or quads below the quality floor (0.4 at N = 6 with
+ *    core_size 0.55; 1 at N = 200; 1.5 at N = 48; 5 at N = 120; 16 wherever N >= 48);
+ *    0.3 meshed at N = 4 to 14 with core_size 0.3 to 1, and on a grid of N = 16 to 360,
+ *    core_size 0.01 to 1, t/R 1e-4 to 0.5;
+ *  - a core of more than 40000 elements (cell_mesh_core_estimate) takes minutes (a
+ *    uniform core, g = 0, at N = 240: 21.5k elements in 45 s on a loaded machine; N =
+ *    1080 and the defaults: 8 s), and N = 1e6, which the scene used to accept, hours;
+ *  - hoop_elements up to 4000 (N = 4000 with the defaults: a core of about 27k);
+ *  - layer_thickness t in (0, R) and core_size in (0, 1] mesh at their edges (t/R from
+ *    1e-12 to 0.99999999, core_size from 1e-6 to 1, at N = 4 and 120).
+ * A random sweep inside (N = 4 to 2000, g = 0 to 0.5, t/R = 1e-4 to 0.9, core_size 1e-3
+ * to 1, core estimate <= 40000): 133 scenes, the one failure at g = 0.5 (N = 6). */
+#define CELL_MESH_MAX_N 4000
+#define CELL_MESH_MAX_GROWTH 0.3
+#define CELL_MESH_MAX_CORE 40000.0
+#define CELL_MESH_MAX_CORE_TEXT "40000"
+
+/* The number of core elements scene s would need, estimated from the size law (an
+ * integral of 1 / size^2 over the core, within a factor 2 of the mesh gmsh makes). */
+double cell_mesh_core_estimate(const cell_scene *s);
+
 /* Build the mesh of scene s (geometry section) with gmsh's C API.  gmsh is initialized
  * and finalized inside (it keeps global state: calls must not overlap).  On success *out
  * owns every array; free with cell_mesh_destroy.  The same scene always gives the same

@@ -33,6 +33,7 @@
 #include <ini.h>
 
 #include "cw_err.h"
+#include "mesh.h"
 
 #define SCENE_PI_4 0.78539816339744830962 /* pi/4: the relative density of the start */
 #define MSG_MAX 768                       /* one error message */
@@ -109,25 +110,32 @@ static double derive_layer_thickness(const cell_scene *s) { return s->radius / 3
 #define KD(sec, k) .section = sec, .key = k, .type = T_DOUBLE
 #define KI(sec, k) .section = sec, .key = k, .type = T_INT
 #define KE(sec, k) .section = sec, .key = k, .type = T_ENUM
+/* The mesher's element budget (mesh.h), a condition on four geometry keys. */
+#define CORE_NOTE \
+  "with the other geometry keys, a core of at most " CELL_MESH_MAX_CORE_TEXT " elements"
 
 static const scene_key keys[NKEY] = {
   /* [geometry] */
-  [K_RADIUS] = {KD("geometry", "radius"), .def = "1", GT(0), AT(radius),
-                .doc = "particle radius R (the unit of length)"},
+  [K_RADIUS] = {KD("geometry", "radius"), .def = "1", .lo = 1e-6, .hi = 1e6, AT(radius),
+                .doc = "particle radius R (the unit of length: the cell is meshed at R = 1 and "
+                       "scaled, and results in R units do not depend on it; any unit from m to "
+                       "um)"},
   [K_LAYER] = {KD("geometry", "layer_thickness"), .def_doc = "radius/30",
                .derive = derive_layer_thickness, GT(0), .note = "< radius",
                AT(layer_thickness),
                .doc = "thickness t of the surface (degradation) layer; thesis: R/30, R/15, R/10"},
-  [K_HOOP] = {KI("geometry", "hoop_elements"), .def = "360", .lo = 4, .hi = 1000000,
-              AT(hoop_elements),
+  [K_HOOP] = {KI("geometry", "hoop_elements"), .def = "360", .lo = 4, .hi = CELL_MESH_MAX_N,
+              .note = CORE_NOTE, AT(hoop_elements),
               .doc = "N, layer elements along the quarter arc; thesis: 120, 360, 1080"},
   [K_KIND] = {KE("geometry", "kind"), .def = "plane_strain", .nnames = 2,
               .names = {"plane_strain", "axisymmetric"},
               .values = {CW_PLANE_STRAIN, CW_AXISYMMETRIC}, AT(kind),
               .doc = "plane-strain unit cell, or axisymmetric (r, z) sphere"},
   [K_CORE_SIZE] = {KD("geometry", "core_size"), .def = "0.1", OPEN_CLOSED(0, 1),
-                   AT(core_size), .doc = "coarsest core element size, at the centre, over R"},
-  [K_CORE_GROWTH] = {KD("geometry", "core_growth"), .def = "0.15", GE(0), AT(core_growth),
+                   .note = CORE_NOTE, AT(core_size),
+                   .doc = "coarsest core element size, at the centre, over R"},
+  [K_CORE_GROWTH] = {KD("geometry", "core_growth"), .def = "0.15", .lo = 0,
+                     .hi = CELL_MESH_MAX_GROWTH, .note = CORE_NOTE, AT(core_growth),
                      .doc = "growth rate of the core element size away from the arc; 0 = "
                             "uniform, at the layer's size"},
 
@@ -306,6 +314,7 @@ static const scene_key keys[NKEY] = {
 #undef KD
 #undef KI
 #undef KE
+#undef CORE_NOTE
 
 /* ---- access to the value of a key ---------------------------------------------------- */
 
@@ -1048,6 +1057,18 @@ static int scene_verify(const cell_scene *s, const scene_prov *prov, int *bad, c
     fmt_double(s->radius, b, sizeof b);
     *bad = later(prov, K_LAYER, K_RADIUS);
     snprintf(msg, n, "layer_thickness = %s must be less than radius = %s", a, b);
+    return -1;
+  }
+
+  /* the mesher's element budget: a scene that passes meshes (mesh.c) */
+  double core = cell_mesh_core_estimate(s);
+  if (!(core <= CELL_MESH_MAX_CORE)) {
+    *bad = later(prov, later(prov, later(prov, K_HOOP, K_CORE_GROWTH), K_CORE_SIZE), K_LAYER);
+    snprintf(msg, n,
+             "hoop_elements = %d, core_growth = %g, core_size = %g and layer_thickness = %g R "
+             "would need about %.3g core elements, more than the mesher's %s (fewer hoop "
+             "elements, a larger core_growth or core_size)", s->hoop_elements, s->core_growth,
+             s->core_size, s->layer_thickness / s->radius, core, CELL_MESH_MAX_CORE_TEXT);
     return -1;
   }
 

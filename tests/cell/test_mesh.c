@@ -488,9 +488,12 @@ static void test_bad_scenes(void **state)
     {"N = 3", "hoop_elements must be in [4"},
     {"t = R", "layer_thickness must be in (0, R)"},
     {"R = 0", "radius must be > 0"},
-    {"core_size = 0", "core_size must be > 0"},
-    {"core_growth < 0", "core_growth must be >= 0"},
+    {"core_size = 0", "core_size must be in (0, 1]"},
+    {"core_growth < 0", "core_growth must be in [0, 0.3]"},
     {"a huge mesh", "would need about"},
+    {"N = 4001", "hoop_elements must be in [4, 4000]"},
+    {"core_growth = 0.4", "core_growth must be in [0, 0.3]"},
+    {"core_size = 1.5", "core_size must be in (0, 1]"},
   };
   char msg[MSG_CAP];
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
@@ -503,7 +506,10 @@ static void test_bad_scenes(void **state)
     case 2: a.s.radius = 0; break;
     case 3: a.s.core_size = 0; break;
     case 4: a.s.core_growth = -0.1; break;
-    case 5: a.s.hoop_elements = 20000; a.s.core_growth = 0.001; break;
+    case 5: a.s.hoop_elements = 2000; a.s.core_growth = 0.001; break;
+    case 6: a.s.hoop_elements = 4001; break;
+    case 7: a.s.core_growth = 0.4; break;
+    case 8: a.s.core_size = 1.5; break;
     }
     cell_mesh dummy;
     a.m = &dummy; /* must come back NULL */

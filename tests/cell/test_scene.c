@@ -773,7 +773,7 @@ static void test_check_struct(void **state)
   cell_scene s;
   cell_scene_defaults(&s);
   s.radius = NAN;
-  check_fails(&s, "[geometry] radius: nan is out of range: must be > 0");
+  check_fails(&s, "[geometry] radius: nan is out of range: must be in [1e-6, 1000000]");
   cell_scene_defaults(&s);
   s.contact_radius = 0.3;
   check_fails(&s, "[compaction] contact_radius: give either rd or contact_radius");
