@@ -572,9 +572,8 @@ static void test_limits(void **state)
   char tmp[64];
   temp_name(tmp, sizeof tmp);
   char prefix[128];
-  size_t n = 4096;
-  char *text = malloc(2 * n + 64);
-  assert_non_null(text);
+  enum { n = 4096 };
+  static char text[2 * n + 64];
   /* 4096 characters: a comment line that fits, then the key on line 3 */
   memset(text, '#', n);
   snprintf(text + n, 64, "\n[geometry]\nradius = 1\n");
@@ -589,7 +588,6 @@ static void test_limits(void **state)
   write_file(tmp, text);
   snprintf(prefix, sizeof prefix, "%s:2: [geometry]: ", tmp);
   load_fails(tmp, 0, NULL, prefix, "line too long: more than 4096 characters");
-  free(text);
   /* 1 MiB and one byte, in lines of 100 */
   FILE *f = fopen(tmp, "w");
   assert_non_null(f);
