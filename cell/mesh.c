@@ -50,6 +50,11 @@
  *     0.05..0.2, core_growth 0.1..0.3) 57 needed the pairing, 7 a re-mesh, none more
  *     than 4 attempts; the worst core had a minimum scaled Jacobian of 0.51.
  *
+ * Scale.  gmsh meshes the cell at unit radius (lengths over R: t / R, core_size, the size
+ * law) and the nodes are scaled by R afterwards, so that the mesh of any R is the mesh of
+ * R = 1 scaled (to rounding), and gmsh never sees R itself: its geometric tolerances are
+ * absolute, and with R = 9.2e18 or 1e20 (1e14 was fine) meshing never returned.
+ *
  * After meshing: nodes renumbered 0..n-1 in gmsh's node order (only nodes used by an
  * element), the outer and inner arc nodes snapped to the exact radius at the exact
  * angle k pi / (2N), the axis nodes to y = 0 / x = 0, every element counter-clockwise.
@@ -112,12 +117,13 @@ typedef struct {
   double scale; /* factor on the size away from the arc (re-meshing attempts) */
 } size_law;
 
+/* The size law of the cell at unit radius (the mesh is made there: see mesh_model). */
 static void law_init(size_law *L, const cell_scene *s)
 {
-  L->Ri = s->radius - s->layer_thickness;
+  L->Ri = 1.0 - s->layer_thickness / s->radius;
   L->h = 0.5 * CELL_PI * L->Ri / s->hoop_elements;
   L->g = s->core_growth;
-  L->Hc = s->core_size * s->radius > L->h ? s->core_size * s->radius : L->h;
+  L->Hc = s->core_size > L->h ? s->core_size : L->h;
   L->scale = 1.0;
 }
 
@@ -164,7 +170,8 @@ static double size_callback(int dim, int tag, double x, double y, double z, void
 
 typedef struct {
   int N;                /* elements along the arc */
-  double R, t, Ri;      /* radius, layer thickness, R - t */
+  double R, t, Ri;      /* radius, layer thickness, R - t: of the scene, for the snapping
+                           of the nodes once scaled (gmsh's model is at unit radius) */
   int arc_out, arc_in;  /* curve tags */
   int s_core, s_layer;  /* surface tags */
   int nx, ny;           /* segments on the core's x and y axis edges */
@@ -250,19 +257,20 @@ static int add_axis(const size_law *L, int axis, int na, int pa, int p0, int *ct
   return rc;
 }
 
-/* Build the geometry and its meshing constraints.  T->cx, T->cy are allocated here. */
+/* Build the geometry of the cell at unit radius and its meshing constraints.  T->cx,
+ * T->cy are allocated here. */
 static int build_geometry(const cell_scene *s, size_law *L, model_tags *T)
 {
   int ierr = 0;
-  const double R = s->radius;
+  const double R = 1.0; /* the unit of length */
   const int N = s->hoop_elements;
 
   law_init(L, s);
   const double Ri = L->Ri;
   T->N = N;
-  T->R = R;
+  T->R = s->radius;
   T->t = s->layer_thickness;
-  T->Ri = Ri;
+  T->Ri = s->radius - s->layer_thickness;
   int n = (int)floor(law_phi(L, Ri) + 0.5);
   if (n < 1) n = 1;
   T->nx = n;
@@ -936,10 +944,11 @@ static int finish(const model_tags *T, const raw_mesh *r, cell_mesh *m)
   m->eset = malloc(sizeof(int) * (size_t)r->ne);
   int rc = (m->X && m->conn && m->eset) ? CW_OK : CW_ERROR(CW_ERR_MEM, "out of memory (mesh)");
   if (rc == CW_OK) {
+    /* the unit-radius mesh scaled to R; the arcs and axes are snapped at R below */
     for (size_t i = 0; i < r->n; i++)
       if (cidx[i] >= 0) {
-        m->X[2 * cidx[i]] = r->x[2 * i];
-        m->X[2 * cidx[i] + 1] = r->x[2 * i + 1];
+        m->X[2 * cidx[i]] = T->R * r->x[2 * i];
+        m->X[2 * cidx[i] + 1] = T->R * r->x[2 * i + 1];
       }
     for (int e = 0; e < r->ne; e++) {
       for (int a = 0; a < 4; a++) m->conn[4 * e + a] = cidx[r->c[4 * e + a]];
@@ -1100,24 +1109,11 @@ static int write_msh(const cell_mesh *m, const char *path)
 
 /* ---- the public functions ------------------------------------------------------------ */
 
-static int check_scene(const cell_scene *s)
+double cell_mesh_core_estimate(const cell_scene *s)
 {
-  CW_CHECK(s, CW_ERR_INPUT, "mesh: no scene");
-  CW_CHECK(isfinite(s->radius) && s->radius > 0, CW_ERR_INPUT,
-           "mesh: radius must be > 0 (got %g)", s->radius);
-  CW_CHECK(isfinite(s->layer_thickness) && s->layer_thickness > 0 &&
-               s->layer_thickness < s->radius, CW_ERR_INPUT,
-           "mesh: layer_thickness must be in (0, R) (got %g, R = %g)", s->layer_thickness,
-           s->radius);
-  CW_CHECK(s->hoop_elements >= 4 && s->hoop_elements <= 100000, CW_ERR_INPUT,
-           "mesh: hoop_elements must be in [4, 100000] (got %d)", s->hoop_elements);
-  CW_CHECK(isfinite(s->core_size) && s->core_size > 0, CW_ERR_INPUT,
-           "mesh: core_size must be > 0 (got %g)", s->core_size);
-  CW_CHECK(isfinite(s->core_growth) && s->core_growth >= 0, CW_ERR_INPUT,
-           "mesh: core_growth must be >= 0 (got %g)", s->core_growth);
-  /* The core has about (pi/2) Ri * integral_0^Ri dd / size(d)^2 elements, which grows
-   * like N / g: a tiny g with a fine arc is millions of elements, a scene error rather
-   * than a long wait. */
+  /* The core has about (pi/2) Ri * integral_0^Ri dd / size(d)^2 elements (unit radius),
+   * which grows like N / g: within a factor 2 of what gmsh makes (N = 1080 and the
+   * defaults: 7146 against 8.4k; N = 240, g = 0: 36669 against 21.5k). */
   size_law L;
   law_init(&L, s);
   double J;
@@ -1127,10 +1123,33 @@ static int check_scene(const cell_scene *s)
   } else {
     J = L.Ri / (L.h * L.h);
   }
-  double est = 0.5 * CELL_PI * L.Ri * J;
-  CW_CHECK(est < 2e6, CW_ERR_INPUT,
+  return 0.5 * CELL_PI * L.Ri * J;
+}
+
+/* The scene's geometry within what the mesher honours (the scene's own ranges, scene.c,
+ * for a scene built in code). */
+static int check_scene(const cell_scene *s)
+{
+  CW_CHECK(s, CW_ERR_INPUT, "mesh: no scene");
+  CW_CHECK(isfinite(s->radius) && s->radius > 0, CW_ERR_INPUT,
+           "mesh: radius must be > 0 (got %g)", s->radius);
+  CW_CHECK(isfinite(s->layer_thickness) && s->layer_thickness > 0 &&
+               s->layer_thickness < s->radius, CW_ERR_INPUT,
+           "mesh: layer_thickness must be in (0, R) (got %g, R = %g)", s->layer_thickness,
+           s->radius);
+  CW_CHECK(s->hoop_elements >= 4 && s->hoop_elements <= CELL_MESH_MAX_N, CW_ERR_INPUT,
+           "mesh: hoop_elements must be in [4, %d] (got %d)", CELL_MESH_MAX_N,
+           s->hoop_elements);
+  CW_CHECK(isfinite(s->core_size) && s->core_size > 0 && s->core_size <= 1, CW_ERR_INPUT,
+           "mesh: core_size must be in (0, 1] (got %g)", s->core_size);
+  CW_CHECK(s->core_growth >= 0 && s->core_growth <= CELL_MESH_MAX_GROWTH, CW_ERR_INPUT,
+           "mesh: core_growth must be in [0, %g] (got %g)", CELL_MESH_MAX_GROWTH,
+           s->core_growth);
+  double est = cell_mesh_core_estimate(s);
+  CW_CHECK(est <= CELL_MESH_MAX_CORE, CW_ERR_INPUT,
            "mesh: core_growth %g, core_size %g with %d arc elements would need about %.3g "
-           "core elements", s->core_growth, s->core_size, s->hoop_elements, est);
+           "core elements (at most %s)", s->core_growth, s->core_size, s->hoop_elements, est,
+           CELL_MESH_MAX_CORE_TEXT);
   return CW_OK;
 }
 

@@ -13,12 +13,11 @@
  *   - leading white space is ignored (no continuation lines: a value is one line);
  *   - lists of numbers are comma separated, stage lists space separated;
  *   - `none` is the value of the compaction target that is not used (rd or
- *     contact_radius).
+ *     contact_radius);
+ *   - a line holds at most SCENE_LINE_MAX (4096) characters, a file at most
+ *     SCENE_SIZE_MAX (1 MiB) bytes, no NUL byte.
  * The first error ends the load: one line "PATH:LINE: [section] key: message".
  */
-#ifndef _POSIX_C_SOURCE
-#define _POSIX_C_SOURCE 200809L /* getline */
-#endif
 #include "scene.h"
 
 #include <ctype.h>
@@ -30,17 +29,22 @@
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/types.h>
 
 #include <ini.h>
 
 #include "cw_err.h"
+#include "mesh.h"
 
 #define SCENE_PI_4 0.78539816339744830962 /* pi/4: the relative density of the start */
 #define MSG_MAX 768                       /* one error message */
 #define VALUE_MAX 2048                    /* one formatted value (lists included) */
 #define PIECE_MAX 128                     /* one entry of a list */
 #define NAMES_MAX 4 /* names of an enumeration key (the stages: stage_table.c) */
+/* A scene is a few kB (studies/default.ini: 5 kB, its longest line 115 characters; a full
+ * list of 32 numbers with a comment fits in 1500): a longer line or a larger file is not a
+ * scene (`cellwork run /dev/zero` grew by 200 MB/s before these limits). */
+#define SCENE_LINE_MAX 4096      /* characters of one line, its end excluded */
+#define SCENE_SIZE_MAX (1 << 20) /* bytes of a scene file: 1 MiB */
 
 /* Enumerations are stored through memcpy of an int: they must have the size of one. */
 _Static_assert(sizeof(cw_kind) == sizeof(int), "cw_kind must have the size of int");
@@ -106,25 +110,32 @@ static double derive_layer_thickness(const cell_scene *s) { return s->radius / 3
 #define KD(sec, k) .section = sec, .key = k, .type = T_DOUBLE
 #define KI(sec, k) .section = sec, .key = k, .type = T_INT
 #define KE(sec, k) .section = sec, .key = k, .type = T_ENUM
+/* The mesher's element budget (mesh.h), a condition on four geometry keys. */
+#define CORE_NOTE \
+  "with the other geometry keys, a core of at most " CELL_MESH_MAX_CORE_TEXT " elements"
 
 static const scene_key keys[NKEY] = {
   /* [geometry] */
-  [K_RADIUS] = {KD("geometry", "radius"), .def = "1", GT(0), AT(radius),
-                .doc = "particle radius R (the unit of length)"},
+  [K_RADIUS] = {KD("geometry", "radius"), .def = "1", .lo = 1e-6, .hi = 1e6, AT(radius),
+                .doc = "particle radius R (the unit of length: the cell is meshed at R = 1 and "
+                       "scaled, and results in R units do not depend on it; any unit from m to "
+                       "um)"},
   [K_LAYER] = {KD("geometry", "layer_thickness"), .def_doc = "radius/30",
                .derive = derive_layer_thickness, GT(0), .note = "< radius",
                AT(layer_thickness),
                .doc = "thickness t of the surface (degradation) layer; thesis: R/30, R/15, R/10"},
-  [K_HOOP] = {KI("geometry", "hoop_elements"), .def = "360", .lo = 4, .hi = 1000000,
-              AT(hoop_elements),
+  [K_HOOP] = {KI("geometry", "hoop_elements"), .def = "360", .lo = 4, .hi = CELL_MESH_MAX_N,
+              .note = CORE_NOTE, AT(hoop_elements),
               .doc = "N, layer elements along the quarter arc; thesis: 120, 360, 1080"},
   [K_KIND] = {KE("geometry", "kind"), .def = "plane_strain", .nnames = 2,
               .names = {"plane_strain", "axisymmetric"},
               .values = {CW_PLANE_STRAIN, CW_AXISYMMETRIC}, AT(kind),
               .doc = "plane-strain unit cell, or axisymmetric (r, z) sphere"},
   [K_CORE_SIZE] = {KD("geometry", "core_size"), .def = "0.1", OPEN_CLOSED(0, 1),
-                   AT(core_size), .doc = "coarsest core element size, at the centre, over R"},
-  [K_CORE_GROWTH] = {KD("geometry", "core_growth"), .def = "0.15", GE(0), AT(core_growth),
+                   .note = CORE_NOTE, AT(core_size),
+                   .doc = "coarsest core element size, at the centre, over R"},
+  [K_CORE_GROWTH] = {KD("geometry", "core_growth"), .def = "0.15", .lo = 0,
+                     .hi = CELL_MESH_MAX_GROWTH, .note = CORE_NOTE, AT(core_growth),
                      .doc = "growth rate of the core element size away from the arc; 0 = "
                             "uniform, at the layer's size"},
 
@@ -303,6 +314,7 @@ static const scene_key keys[NKEY] = {
 #undef KD
 #undef KI
 #undef KE
+#undef CORE_NOTE
 
 /* ---- access to the value of a key ---------------------------------------------------- */
 
@@ -575,6 +587,36 @@ static void names_text(const scene_key *k, const char *quote, char *buf, size_t 
 
 /* ---- parsing values ------------------------------------------------------------------- */
 
+/* Numbers are decimal: [sign] digits [. digits] [e|E [sign] digits], with a digit before
+ * the exponent.  strtod alone also reads C's hexadecimal floats (0x1p3 = 8), which
+ * integers (strtol in base 10) do not: "0x10" was a number but not an integer.  One
+ * syntax for both, the one a scene and its echo (cell_scene_foreach) are written in. */
+static int is_decimal(const char *v)
+{
+  const char *p = v + (*v == '+' || *v == '-');
+  int digits = 0;
+  while (isdigit((unsigned char)*p)) p++, digits++;
+  if (*p == '.') {
+    p++;
+    while (isdigit((unsigned char)*p)) p++, digits++;
+  }
+  if (!digits) return 0;
+  if (*p == 'e' || *p == 'E') {
+    p++;
+    p += *p == '+' || *p == '-';
+    if (!isdigit((unsigned char)*p)) return 0;
+    while (isdigit((unsigned char)*p)) p++;
+  }
+  return *p == '\0';
+}
+
+/* "0x..." or "-0X...": C's hexadecimal notation, for the message. */
+static int looks_hex(const char *v)
+{
+  const char *p = v + (*v == '+' || *v == '-');
+  return p[0] == '0' && (p[1] == 'x' || p[1] == 'X');
+}
+
 static int parse_double(const char *v, double *out, char *msg, size_t n)
 {
   char e[64];
@@ -587,6 +629,13 @@ static int parse_double(const char *v, double *out, char *msg, size_t n)
   double x = strtod(v, &end);
   if (end == v || *end) {
     snprintf(msg, n, "'%s' is not a number", echo(v, e, sizeof e));
+    return -1;
+  }
+  /* inf and nan are words strtod reads: told apart below, as not finite */
+  const char *w = v + (*v == '+' || *v == '-');
+  if (!isalpha((unsigned char)*w) && !is_decimal(v)) {
+    snprintf(msg, n, "'%s' is not a decimal number%s", echo(v, e, sizeof e),
+             looks_hex(v) ? " (hexadecimal is not read)" : "");
     return -1;
   }
   if (!isfinite(x)) {
@@ -613,7 +662,8 @@ static int parse_int(const char *v, int *out, char *msg, size_t n)
   char *end;
   long x = strtol(v, &end, 10);
   if (end == v || *end) {
-    snprintf(msg, n, "'%s' is not an integer", echo(v, e, sizeof e));
+    snprintf(msg, n, "'%s' is not %s", echo(v, e, sizeof e),
+             looks_hex(v) ? "a decimal integer (hexadecimal is not read)" : "an integer");
     return -1;
   }
   if (errno == ERANGE || x > INT_MAX || x < INT_MIN) {
@@ -1010,6 +1060,18 @@ static int scene_verify(const cell_scene *s, const scene_prov *prov, int *bad, c
     return -1;
   }
 
+  /* the mesher's element budget: a scene that passes meshes (mesh.c) */
+  double core = cell_mesh_core_estimate(s);
+  if (!(core <= CELL_MESH_MAX_CORE)) {
+    *bad = later(prov, later(prov, later(prov, K_HOOP, K_CORE_GROWTH), K_CORE_SIZE), K_LAYER);
+    snprintf(msg, n,
+             "hoop_elements = %d, core_growth = %g, core_size = %g and layer_thickness = %g R "
+             "would need about %.3g core elements, more than the mesher's %s (fewer hoop "
+             "elements, a larger core_growth or core_size)", s->hoop_elements, s->core_growth,
+             s->core_size, s->layer_thickness / s->radius, core, CELL_MESH_MAX_CORE_TEXT);
+    return -1;
+  }
+
   if (s->rd > 0 && s->contact_radius > 0) {
     *bad = later(prov, K_CONTACT, K_RD);
     snprintf(msg, n, "give either rd or contact_radius as the target of compaction, not both");
@@ -1100,8 +1162,8 @@ typedef struct {
   cell_scene *s;
   const char *path; /* the file, for messages */
   FILE *fp;
-  char *raw;        /* the current line, whole (getline) */
-  size_t rawcap;
+  char raw[SCENE_LINE_MAX + 1]; /* the current line, whole, without its end */
+  long bytes;       /* read from the file so far */
   char *cur;        /* the current line without leading white space */
   int lineno;
   int long_line;    /* the current line did not fit inih's buffer */
@@ -1206,24 +1268,55 @@ static void apply_key(load_ctx *c, int src, int line, const char *section, const
   c->numeric[src][k] = keys[k].none_ok && strcmp(value, "none") != 0;
 }
 
+/* The next line of the file into c->raw, without its end ("\n", "\r\n"), numbered in
+ * c->lineno: 1, or 0 at the end of the file or after an error (recorded).  Bounded: a
+ * line of more than SCENE_LINE_MAX characters, a file of more than SCENE_SIZE_MAX bytes or
+ * a NUL byte ends the load at once, whatever the file holds after it. */
+static int read_line(load_ctx *c)
+{
+  const char *sec = c->section[0] ? c->section : NULL;
+  size_t n = 0;
+  int ch = EOF;
+  c->lineno++;
+  errno = 0;
+  while ((ch = getc(c->fp)) != EOF && ch != '\n') {
+    if (++c->bytes > SCENE_SIZE_MAX) {
+      fail(c, c->path, c->lineno, sec, NULL,
+           "scene file too large: more than %d bytes (a scene is a few kB)", SCENE_SIZE_MAX);
+      return 0;
+    }
+    if (ch == '\0') {
+      fail(c, c->path, c->lineno, sec, NULL, "line contains a NUL byte");
+      return 0;
+    }
+    if (n == SCENE_LINE_MAX) {
+      fail(c, c->path, c->lineno, sec, NULL, "line too long: more than %d characters",
+           SCENE_LINE_MAX);
+      return 0;
+    }
+    c->raw[n++] = (char)ch;
+  }
+  if (ch == EOF && ferror(c->fp)) {
+    fail(c, c->path, 0, NULL, NULL, "cannot read scene file: %s", strerror(errno));
+    return 0;
+  }
+  if (ch == '\n' && ++c->bytes > SCENE_SIZE_MAX) {
+    fail(c, c->path, c->lineno, sec, NULL,
+         "scene file too large: more than %d bytes (a scene is a few kB)", SCENE_SIZE_MAX);
+    return 0;
+  }
+  if (ch == EOF && n == 0) return 0;
+  if (n > 0 && c->raw[n - 1] == '\r') n--;
+  c->raw[n] = '\0';
+  return 1;
+}
+
 /* inih's reader: one whole line per call, counted; sections and the shape of a line are
  * checked here, where the line number is known. */
 static char *scene_reader(char *str, int num, void *stream)
 {
   load_ctx *c = stream;
-  if (c->failed) return NULL;
-  errno = 0;
-  ssize_t len = getline(&c->raw, &c->rawcap, c->fp);
-  if (len < 0) {
-    if (ferror(c->fp)) fail(c, c->path, 0, NULL, NULL, "cannot read scene file: %s", strerror(errno));
-    return NULL;
-  }
-  c->lineno++;
-  while (len > 0 && (c->raw[len - 1] == '\n' || c->raw[len - 1] == '\r')) c->raw[--len] = '\0';
-  if ((size_t)len != strlen(c->raw)) {
-    fail(c, c->path, c->lineno, NULL, NULL, "line contains a NUL byte");
-    return NULL;
-  }
+  if (c->failed || !read_line(c)) return NULL;
   char *p = c->raw;
   if (c->lineno == 1 && (unsigned char)p[0] == 0xEF && (unsigned char)p[1] == 0xBB &&
       (unsigned char)p[2] == 0xBF)
@@ -1315,8 +1408,6 @@ static void load_file(load_ctx *c, const char *path)
     fail(c, path, 0, NULL, NULL, "cannot read scene file (inih error %d)", rc);
   fclose(c->fp);
   c->fp = NULL;
-  free(c->raw);
-  c->raw = NULL;
 }
 
 static void load_sets(load_ctx *c, int nsets, char **sets)
