@@ -1419,12 +1419,16 @@ static void load_sets(load_ctx *c, int nsets, char **sets)
       fail(c, "--set", pos, NULL, NULL, "missing override");
       return;
     }
+    /* an override is held to a scene line's limit, in a buffer of the loader's own: the
+     * parser allocates nothing, so it has no out-of-memory path to misreport as bad input
+     * (make allocfail found exit 2 there) */
     size_t n = strlen(sets[i]);
-    char *copy = malloc(n + 1);
-    if (!copy) {
-      fail(c, "--set", pos, NULL, NULL, "out of memory");
+    if (n > SCENE_LINE_MAX) {
+      fail(c, "--set", pos, NULL, NULL, "the override is longer than %d characters",
+           SCENE_LINE_MAX);
       return;
     }
+    char *copy = c->raw;
     memcpy(copy, sets[i], n + 1);
     char *eq = strchr(copy, '=');
     char *lhs = copy, *value = NULL;
@@ -1442,7 +1446,6 @@ static void load_sets(load_ctx *c, int nsets, char **sets)
       if (!value) fail(c, "--set", pos, section, key, "no '=value' (expected section.key=value)");
       else apply_key(c, SRC_SET, pos, section, key, value);
     }
-    free(copy);
   }
 }
 
