@@ -160,7 +160,11 @@ void cell_results_compute(const cell_scene *sc, const cell_stage_record *recs, i
                           cell_results *res)
 {
   memset(res, 0, sizeof *res);
-  const double scale = sc->radius * (sc->sigma_y > 0 ? sc->sigma_y : 1);
+  /* the force unit: R sigma_y per unit thickness in plane strain, R^2 sigma_y for the
+   * whole axisymmetric force (README; R alone left the axisymmetric SN, ST and side load
+   * growing with R: tests/cell/test_scale.c) */
+  const double scale = sc->radius * (sc->kind == CW_AXISYMMETRIC ? sc->radius : 1) *
+                       (sc->sigma_y > 0 ? sc->sigma_y : 1);
   const cell_stage_record *c = find_rec(recs, n, CELL_STAGE_COMPACTION);
   const cell_stage_record *u = find_rec(recs, n, CELL_STAGE_UNLOADING);
   const cell_stage_record *e = find_rec(recs, n, CELL_STAGE_EJECTION);
@@ -201,7 +205,7 @@ void cell_results_compute(const cell_scene *sc, const cell_stage_record *recs, i
     res->has_R = 1;
   }
   /* strengths: the peak tensile reaction of the driven plane (compressive positive in
-   * the history, so tension is -F), per unit thickness over R sigma_y */
+   * the history, so tension is -F), in the force unit */
   if (pn) {
     double peak = 0;
     for (int i = 0; i < pn->nrow; i++) peak = fmax(peak, -pn->rows[(size_t)i * CELL_H_NCOL + CELL_H_FY]);

@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include <hdf5.h>
 
 /* gmsh 4.8.4 leaks a few kB in its quad recombination once per mesh (not ours). */
 const char *__lsan_default_suppressions(void);
@@ -153,6 +154,38 @@ static double same_stage(const char *a, double Ra, const char *b, double Rb, int
   return worst;
 }
 
+/* The dimensionless results (/results) of files a and b must agree to tol: every result
+ * there is in R and sigma_y units (SN, ST, the side load: forces over R sigma_y in plane
+ * strain, R^2 sigma_y in axisymmetry). */
+static void same_results(const char *a, const char *b, double tol)
+{
+  static const char *const names[] = {"SN", "ST", "ST_over_SN", "springback",
+                                      "side_load_after_unloading", "Rx", "Ry",
+                                      "Rx_unloaded", "Ry_unloaded", "peak_compaction_stress"};
+  hid_t fa = H5Fopen(a, H5F_ACC_RDONLY, H5P_DEFAULT), fb = H5Fopen(b, H5F_ACC_RDONLY, H5P_DEFAULT);
+  assert_true(fa >= 0 && fb >= 0);
+  int compared = 0;
+  for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
+    if (H5Aexists_by_name(fa, "results", names[k], H5P_DEFAULT) <= 0) continue;
+    double x = NAN, y = NAN;
+    hid_t ta = H5Aopen_by_name(fa, "results", names[k], H5P_DEFAULT, H5P_DEFAULT);
+    hid_t tb = H5Aopen_by_name(fb, "results", names[k], H5P_DEFAULT, H5P_DEFAULT);
+    assert_true(ta >= 0 && tb >= 0);
+    assert_true(H5Aread(ta, H5T_NATIVE_DOUBLE, &x) >= 0 && H5Aread(tb, H5T_NATIVE_DOUBLE, &y) >= 0);
+    H5Aclose(ta);
+    H5Aclose(tb);
+    compared++;
+    if (!(diff(x, y) <= tol)) {
+      print_error("/results %s: %.17g in %s, %.17g in %s (tolerance %g)\n", names[k], x, a, y,
+                  b, tol);
+      fail();
+    }
+  }
+  H5Fclose(fa);
+  H5Fclose(fb);
+  assert_true(compared > 0);
+}
+
 static void path(char *buf, size_t n, const char *name)
 {
   snprintf(buf, n, "%s/%s.h5", dir, name);
@@ -176,6 +209,7 @@ static void test_plane_strain(void **state)
   run(one, "plane_strain", "1", life, NULL);
   run(pow2, "plane_strain", "1024", life, NULL);
   for (int s = 0; s < 5; s++) same_stage(one, 1, pow2, 1024, 0, LIFE[s], 0);
+  same_results(one, pow2, 0);
   run(one_t, "plane_strain", "1", "compaction unloading", TOL_FORCE);
   run(small, "plane_strain", "1e-3", "compaction unloading", TOL_FORCE);
   run(big, "plane_strain", "1e3", "compaction unloading", TOL_FORCE);
@@ -205,6 +239,8 @@ static void test_axisymmetric(void **state)
     same_stage(one, 1, small, 1e-3, 1, LIFE[s], DECIMAL_TOL);
     same_stage(one, 1, big, 1e3, 1, LIFE[s], DECIMAL_TOL);
   }
+  same_results(one, pow2, 0);
+  same_results(one, big, DECIMAL_TOL);
 }
 
 int main(void)
