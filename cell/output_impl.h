@@ -1,7 +1,9 @@
 /* output_impl.h -- what the files of the output module share (private to output_file.c,
- * output_write.c, output_read.c, xdmf.c and output_cmd.c; report.c and validate.c open
- * files with cell_out_open too): the file's conventions, the stage list, the history
- * table and the Gauss-point compound.  The layout itself is in output_file.c. */
+ * output_write.c, output_read.c, output_txn.c, xdmf.c and output_cmd.c; report.c and
+ * validate.c open files with cell_out_open too, and validate.c writes through a
+ * transaction): the file's conventions, the stage list, the history table, the
+ * Gauss-point compound and the writer's transactions.  The layout itself is in
+ * output_file.c. */
 #ifndef CELL_OUTPUT_IMPL_H
 #define CELL_OUTPUT_IMPL_H
 
