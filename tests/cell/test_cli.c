@@ -1724,13 +1724,15 @@ static void test_signal_in_setup(void **state)
   cmd_args(&c, bin(), "run", "studies/default.ini", "-o", out, "--set",
            "geometry.hoop_elements=1080", "--set", "run.stages=compaction", "--quiet",
            (char *)NULL);
+  /* the watcher ends the run 0.7 s after the signal (measured 0.73 s); the check allows
+   * a loaded machine's scheduling on top, and still fails a run that does not stop */
   c.signal_at = 0.5;
   c.trigger_sig = SIGTERM;
-  c.after_trigger = 1.0;
+  c.after_trigger = 3.0;
   cmd_run(&c);
   expect(&c, c.triggered, "SIGTERM sent");
   expect_status(&c, CELL_EXIT_SIGNAL);
-  expect(&c, c.seconds - c.trigger_at <= 1.0, "the exit within 1 s of SIGTERM (took %.2f s)",
+  expect(&c, c.seconds - c.trigger_at <= 1.5, "the exit within 1.5 s of SIGTERM (took %.2f s)",
          c.seconds - c.trigger_at);
   expect_dir_empty(&c, t->dir);
   finish(&c);
