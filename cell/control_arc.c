@@ -121,6 +121,14 @@ static int force_landing(cell_arc_ctl *ac, cell_stepper *S, cell_trial *t, cell_
     *v = CELL_VERDICT_LANDED;
     return 0;
   }
+  if (t->nr.reason == CELL_NEWTON_INTERRUPTED) {
+    /* a signal, not a snap: no cut; the committed state ends the stage */
+    cell_model_revert(md);
+    md->pl[S->p].force = t->lam_n;
+    *v = CELL_VERDICT_RETRY;
+    cell_end_stop(S, CELL_REASON_INTERRUPTED, 0);
+    return 0;
+  }
   /* the force step fails (a snap past the target): a shorter arc */
   *v = CELL_VERDICT_RETRY;
   if (cell_arc_cut(ac, S, t)) {

@@ -101,6 +101,7 @@ static int relax_jump(cell_stepper *S, double W)
     if (nr.reason == CELL_NEWTON_INTERRUPTED) {
       cell_model_revert(md);
       cell_end_stop(S, CELL_REASON_INTERRUPTED, 0);
+      rc = 2; /* neither arrested nor failed: no crack-tip failure follows */
       break;
     }
     if (nr.reason != CELL_NEWTON_CONVERGED) {
@@ -169,6 +170,7 @@ static int apply_jump(cell_stepper *S, const cell_trial *t, int *acted)
   S->count[CELL_COUNT_CRACK_JUMP]++;
   int rr = relax_jump(S, t->Wc + S->def->dir * S->dc.h);
   if (rr < 0) return rr;
+  if (rr == 2) return 0; /* interrupted: the committed state ends the stage */
   if (rr == 1)
     /* the relaxation fails too, even with the damage frozen: a crack-tip node held only
      * by softening elements; the crack advances by one element */

@@ -34,6 +34,7 @@ typedef struct {
   pthread_t th;
   int started;
   atomic_int got;
+  atomic_int answered; /* the run has seen `got` and is writing what it has, or ending */
   char part[4096 + 8], lock[4096 + 8];
 } run_signals;
 
@@ -45,7 +46,10 @@ static void *watch(void *arg)
   int sig = 0;
   if (sigwait(&rs->set, &sig) != 0) return NULL;
   atomic_store(&rs->got, sig);
-  for (int i = 0; i < 70; i++) usleep(10000); /* a cancellation point: the run answered */
+  /* usleep is a cancellation point: the run ends and cancels this thread.  A run that
+   * has answered (it writes the interrupted stage) is let finish: that write is what
+   * the signal asks for (a review found the stage lost when it took longer than this) */
+  for (int i = 0; i < 70 || atomic_load(&rs->answered); i++) usleep(10000);
   say(sig == SIGINT ? "cellwork: interrupted (SIGINT): ending now; the output holds what was "
                       "complete\n"
                     : "cellwork: interrupted (SIGTERM): ending now; the output holds what was "
@@ -69,6 +73,7 @@ static int signals_start(run_signals *rs)
 static void signals_stop(run_signals *rs)
 {
   if (!rs->started) return;
+  atomic_store(&rs->answered, 1); /* the run is over: nothing for the watcher to force */
   pthread_cancel(rs->th);
   pthread_join(rs->th, NULL);
   rs->started = 0;
@@ -77,7 +82,9 @@ static void signals_stop(run_signals *rs)
 static int poll_signals(void *ctx)
 {
   run_signals *rs = ctx;
-  return atomic_load(&rs->got) != 0;
+  if (atomic_load(&rs->got) == 0) return 0;
+  atomic_store(&rs->answered, 1);
+  return 1;
 }
 
 typedef struct {
@@ -270,6 +277,12 @@ static int check_out_path(const cell_run_opts *o, const char *what, const char *
             "must be another file\n", what, p);
     return CELL_EXIT_INPUT;
   }
+  /* the siblings are created or truncated: through a link that would write elsewhere (the
+   * output itself is replaced by a rename, which replaces a link, not its target) */
+  if (strcmp(what, "-o") && lstat(p, &st) == 0 && S_ISLNK(st.st_mode)) {
+    fprintf(stderr, "cellwork: %s %s: a symbolic link, not a file\n", what, p);
+    return CELL_EXIT_INPUT;
+  }
   return 0;
 }
 
@@ -283,6 +296,9 @@ static int check_paths(const cell_run_opts *o)
   if (cell_output_xdmf_path(o->out, x, sizeof x))
     return fprintf(stderr, "cellwork: -o %s: the path is too long\n", o->out), CELL_EXIT_INPUT;
   if ((st = check_out_path(o, "-o's XDMF companion", x))) return st;
+  char xt[PATH_MAX + 32];
+  snprintf(xt, sizeof xt, "%s.tmp", x);
+  if ((st = check_out_path(o, "-o's XDMF working copy", xt))) return st;
   snprintf(x, sizeof x, "%s.part", o->out);
   if ((st = check_out_path(o, "-o's working copy", x))) return st;
   snprintf(x, sizeof x, "%s.lock", o->out);
@@ -474,6 +490,9 @@ int cell_run(const cell_run_opts *o)
 
 out:
   signals_stop(&c->sig);
+  /* a signal after the last poll (during the last write): the run still says it was
+   * interrupted, as the README promises for a signal at any moment */
+  if (atomic_load(&c->sig.got) && exit_status != CELL_EXIT_ERROR) exit_status = CELL_EXIT_SIGNAL;
   cell_out_unlock(&c->lock);
   for (int i = 0; i < c->nrec; i++) cell_record_free(&c->recs[i]);
   cell_checkpoint_free(&c->base);

@@ -1524,6 +1524,13 @@ static void test_out_paths(void **state)
   snprintf(longp, sizeof longp, "%s/%s", t->dir, name);
   copy_file(MINIMAL, scene);
   assert_int_equal(symlink(scene, link), 0);
+  char lk[170], lkout[170];
+  path_in(t->dir, "y.h5.lock", lk, sizeof lk);
+  path_in(t->dir, "y.h5", lkout, sizeof lkout);
+  char notes[170];
+  path_in(t->dir, "notes.txt", notes, sizeof notes);
+  copy_file(MINIMAL, notes);
+  assert_int_equal(symlink(notes, lk), 0); /* the lock would truncate what it points to */
   assert_int_equal(mkdir(sub, 0755), 0);
   assert_int_equal(mkdir(xdir, 0755), 0);
   size_t n0;
@@ -1536,7 +1543,7 @@ static void test_out_paths(void **state)
       {missing, "No such file or directory"}, {sub, "a directory"},
       {"", "empty path"},                    {longp, "too long"},
       {scene, "the scene this run reads"},   {link, "the scene this run reads"},
-      {xout, "XDMF companion"},
+      {xout, "XDMF companion"},              {lkout, "a symbolic link"},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     cmd c;
@@ -1547,7 +1554,7 @@ static void test_out_paths(void **state)
     expect_status(&c, CELL_EXIT_INPUT);
     expect_err_has(&c, cases[i].msg);
     expect_out_empty(&c);
-    expect_dir_is(&c, t->dir, "s.ini link.h5 sub x.xdmf");
+    expect_dir_is(&c, t->dir, "s.ini link.h5 notes.txt y.h5.lock sub x.xdmf");
     size_t n1;
     char *after = read_all(scene, &n1);
     expect(&c, after && n1 == n0 && !memcmp(before, after, n0), "the scene %s unchanged", scene);
