@@ -351,8 +351,7 @@ static int output_write_stage(const char *path, const cell_mesh *m, const cell_s
   TRY(cell_h5_group(path, st, partial, 0, &g));
   rc = write_stage_group(path, g, m, r, order);
   CLOSE(g);
-  if (rc < 0) {
-    H5Ldelete(st, partial, H5P_DEFAULT);
+  if (rc < 0) { /* the working copy is thrown away (cell_out_txn_abort) */
     fprintf(stderr, "cellwork:   from %s:%d: write_stage_group(%s)\n", __FILE__, __LINE__,
             name);
     goto done;
@@ -406,10 +405,7 @@ static int output_write_results(const char *path, const cell_results *res)
       rc = cell_h5_attr_double(path, g, d->name, *(const double *)(base + d->val));
   }
   CLOSE(g);
-  if (rc < 0) {
-    H5Ldelete(f, "results.partial", H5P_DEFAULT);
-    goto done;
-  }
+  if (rc < 0) goto done; /* the working copy is thrown away */
   TRY(cell_h5_replace(path, f, "results.partial", "results"));
 done:
   CLOSE(g);
@@ -452,10 +448,8 @@ static int copy_stage(const char *src, const char *dst, const char *stage)
   snprintf(partial, sizeof(partial), "%s.partial", stage);
   if (cell_h5_has(st, partial) && H5Ldelete(st, partial, H5P_DEFAULT) < 0)
     FAIL(H5ERR(dst, st, partial, "delete the leftover group"));
-  if (H5Ocopy(fs, sp, st, partial, H5P_DEFAULT, H5P_DEFAULT) < 0) {
-    H5Ldelete(st, partial, H5P_DEFAULT);
+  if (H5Ocopy(fs, sp, st, partial, H5P_DEFAULT, H5P_DEFAULT) < 0)
     FAIL(CW_ERROR(CW_ERR_LIB, "%s: HDF5 could not copy %s to %s", src, sp, dst));
-  }
   TRY(cell_h5_replace(dst, st, partial, stage));
   CLOSE(st);
 done:
