@@ -61,11 +61,15 @@ int cell_model_fail_crack_tip(cell_model *md, int node, double Dmin, double *D_f
   free(firm), free(worst), free(Dworst);
   if (best < 0) return 0;
   md->efailed[best] = 1;
-  /* the committed state, failed; the trial too, which the assembly no longer writes for
-   * this element and the next commit copies (it held the failed trial) */
+  md->n_commit++;
+  /* the committed state, failed; the trial too -- points and stresses -- which the
+   * assembly no longer writes for this element and the next commit copies (it held the
+   * thrown-away trial: a resumed run, whose trial starts as the committed state, then
+   * wrote other stresses for the element; tests/cell/test_resume.c) */
   for (int g = 0; g < 4; g++) {
     md->gp[4 * best + g].failed = 1;
     md->gpt[4 * best + g] = md->gp[4 * best + g];
+    memcpy(md->sigt + 4 * (4 * best + g), md->sig + 4 * (4 * best + g), 4 * sizeof(double));
   }
   *D_failed = Dbest;
   CW_CALL(cell_model_update_holds(md));

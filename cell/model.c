@@ -254,6 +254,7 @@ int cell_model_commit(cell_model *md, double dt)
   for (int d = 0; d < md->ndof; d++) md->du[d] = md->ut[d] - md->u[d];
   for (int p = 0; p < 2; p++) md->dW[p] = md->pl[p].W - md->W_c[p];
   md->inc_deqps = cell_model_trial_deqps(md);
+  md->n_commit++;
   memcpy(md->u, md->ut, md->ndof * sizeof(double));
   memcpy(md->gp, md->gpt, md->ngp * sizeof(mat_state));
   memcpy(md->sig, md->sigt, 4 * md->ngp * sizeof(double));
@@ -379,6 +380,7 @@ int cell_model_load(cell_model *md, const cell_checkpoint *ck)
   }
   md->time = ck->time;
   md->damage_on = ck->damage_on;
+  md->n_commit++;
   /* held, frozen and blocked nodes follow from the failed and damaged elements */
   CW_CALL(cell_model_update_holds(md));
   cell_model_revert(md);

@@ -99,6 +99,8 @@ typedef struct cell_model {
 
   /* counters (since creation) */
   int n_assembly, n_iterations;
+  int n_commit;             /* changes of the committed state: commits, crack-tip failures,
+                               loads (a stale checkpoint mark: stage_resume.c) */
   double t_assembly;
 } cell_model;
 
