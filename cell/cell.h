@@ -36,6 +36,8 @@ typedef struct {
   int quiet;              /* no progress line */
   int monitor;            /* one line per step decision on stdout (--monitor); 2: and per
                              Newton iterate (--monitor newton) */
+  int resume;             /* --resume: continue the run that wrote `out` (scene_path, sets,
+                             from_*: none; the scene is the file's) */
 } cell_run_opts;
 
 /* Run a scene; returns an exit status (CELL_EXIT_*). */

@@ -45,6 +45,12 @@ struct cell_linsolve {
   /* LDLT: the symmetric part's values and, for each entry, the position of its transpose */
   double *Sx;
   int *T;
+  /* For a resumed run (cell_linsolve_get_state): the values of the last factorization
+   * when they are not Sx (LU, or CHOLMOD of the matrix itself), and the values UMFPACK's
+   * symbolic analysis saw (its ordering depends on them, UMFPACK_STRATEGY_SYMMETRIC's
+   * diagonal preference) */
+  double *Fx, *Qx;
+  int fx_valid;      /* Fx holds the last factorization's values (else Sx does) */
 };
 
 double cell_clock(void)
@@ -131,14 +137,31 @@ void cell_linsolve_destroy(cell_linsolve **pls)
   cell_gmres_destroy(&ls->gm);
   free(ls->Sx);
   free(ls->T);
+  free(ls->Fx);
+  free(ls->Qx);
   free(ls);
   *pls = NULL;
+}
+
+/* Keep the values of a factorization (or of UMFPACK's analysis) in *dst: the state a
+ * resumed run refactorizes from, so that it continues with the same factor bit for bit.
+ * One copy of the matrix per factorization: a few per mille of the factorization. */
+static int keep_values(cell_linsolve *ls, double **dst, const double *Ax)
+{
+  const size_t nz = (size_t)ls->Ap[ls->n];
+  if (!*dst && !(*dst = malloc((nz ? nz : 1) * sizeof(double))))
+    return CW_ERROR(CW_ERR_MEM, "out of memory (%zu matrix values)", nz);
+  if (*dst != Ax) memcpy(*dst, Ax, nz * sizeof(double));
+  return 0;
 }
 
 static int factor_umfpack(cell_linsolve *ls, const double *Ax)
 {
   double t0 = cell_clock();
+  CW_CALL(keep_values(ls, &ls->Fx, Ax));
+  ls->fx_valid = 1;
   if (!ls->sym) {
+    CW_CALL(keep_values(ls, &ls->Qx, Ax));
     int rc = umfpack_di_symbolic(ls->n, ls->n, ls->Ap, ls->Ai, Ax, &ls->sym, ls->control,
                                  ls->info);
     if (rc != UMFPACK_OK) return CW_ERROR(CW_ERR_LIB, "UMFPACK symbolic analysis failed (%d)", rc);
@@ -162,6 +185,8 @@ static int factor_umfpack(cell_linsolve *ls, const double *Ax)
 static int factor_cholmod(cell_linsolve *ls, const double *Ax)
 {
   double t0 = cell_clock();
+  if (Ax != ls->Sx) CW_CALL(keep_values(ls, &ls->Fx, Ax));
+  ls->fx_valid = Ax != ls->Sx;
   ls->A.x = (void *)Ax;
   if (!ls->L) {
     ls->L = cholmod_analyze(&ls->A, &ls->cc);
@@ -304,3 +329,54 @@ int cell_linsolve_system(cell_linsolve *ls, const double *Ax, const double *b, d
 }
 
 void cell_linsolve_invalidate(cell_linsolve *ls) { ls->have_factor = 0; }
+
+int cell_linsolve_get_state(const cell_linsolve *ls, cell_ls_state *st)
+{
+  memset(st, 0, sizeof *st);
+  st->have_factor = ls->have_factor;
+  st->use_lu = ls->use_lu;
+  st->chol_failures = ls->chol_failures;
+  st->nnz = ls->Ap[ls->n];
+  /* a factorization exists once the values of one are kept */
+  if (ls->fx_valid) st->factor_values = ls->Fx;
+  else if (ls->L && ls->Sx && ls->st.numeric > 0) st->factor_values = ls->Sx;
+  st->symbolic_values = ls->sym ? ls->Qx : NULL;
+  return 0;
+}
+
+int cell_linsolve_set_state(cell_linsolve *ls, const cell_ls_state *st)
+{
+  CW_CHECK(st->nnz == ls->Ap[ls->n], CW_ERR_INPUT,
+           "the saved solver state has %d matrix values, this matrix %d", st->nnz, ls->Ap[ls->n]);
+  CW_CHECK(!st->have_factor || st->factor_values, CW_ERR_INPUT,
+           "the saved solver state reuses a factorization it does not hold");
+  free_factors(ls);
+  ls->sym = ls->num = NULL;
+  ls->L = NULL;
+  ls->X = ls->Y = ls->E = NULL;
+  ls->fx_valid = 0;
+  /* UMFPACK's analysis first, of the values it saw in the interrupted run */
+  if (st->symbolic_values) {
+    CW_CALL(keep_values(ls, &ls->Qx, st->symbolic_values));
+    int rc = umfpack_di_symbolic(ls->n, ls->n, ls->Ap, ls->Ai, ls->Qx, &ls->sym, ls->control,
+                                 ls->info);
+    if (rc != UMFPACK_OK) return CW_ERROR(CW_ERR_LIB, "UMFPACK symbolic analysis failed (%d)", rc);
+    ls->st.symbolic++;
+  }
+  /* the factorization, if the next system reuses it (else it factorizes anew anyway) */
+  if (st->have_factor) {
+    int rc;
+    if (st->use_lu) rc = factor_umfpack(ls, st->factor_values);
+    else if (ls->kind == CELL_LS_LDLT) {
+      memcpy(ls->Sx, st->factor_values, (size_t)st->nnz * sizeof(double));
+      rc = factor_cholmod(ls, ls->Sx);
+    } else rc = factor_cholmod(ls, st->factor_values);
+    if (rc != CELL_LS_OK)
+      return rc < 0 ? rc : CW_ERROR(CW_ERR_INPUT, "the saved factorization is singular");
+    if (st->use_lu) ls->Ax = ls->Fx;
+  }
+  ls->use_lu = st->use_lu;
+  ls->chol_failures = st->chol_failures;
+  ls->have_factor = st->have_factor;
+  return 0;
+}

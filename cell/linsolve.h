@@ -68,6 +68,21 @@ typedef struct {
 } cell_ls_stats;
 void cell_linsolve_stats(const cell_linsolve *ls, cell_ls_stats *st);
 
+/* What a resumed run needs of the solver to continue bit for bit (cell_stage_resume):
+ * whether the next system reuses the factorization, which method made it, and the values
+ * it factorized (and those UMFPACK's symbolic analysis saw: its ordering depends on
+ * them), to be factorized again.  The arrays belong to the solver (get) or the caller
+ * (set); NULL when there is none. */
+typedef struct {
+  int have_factor, use_lu, chol_failures, nnz;
+  const double *factor_values;   /* [nnz] */
+  const double *symbolic_values; /* [nnz] */
+} cell_ls_state;
+int cell_linsolve_get_state(const cell_linsolve *ls, cell_ls_state *st);
+/* Rebuild that state: analysis and factorization of the saved values (counted in the
+ * statistics like any other). */
+int cell_linsolve_set_state(cell_linsolve *ls, const cell_ls_state *st);
+
 /* Monotonic wall clock in seconds (used for every timing of the program). */
 double cell_clock(void);
 

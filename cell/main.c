@@ -2,6 +2,7 @@
  *
  *   cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]
  *                [--monitor[=newton]]
+ *   cellwork run --resume OUT.h5    continue a killed or interrupted run from its checkpoint
  *   cellwork mesh SCENE -o CELL.msh [--set ...]
  *   cellwork info OUT.h5 [--json]
  *   cellwork history OUT.h5 STAGE --csv
@@ -33,6 +34,7 @@ static int usage(FILE *f)
           "usage:\n"
           "  cellwork run SCENE -o OUT.h5 [--set section.key=value ...] [--from FILE.h5:STAGE] [--quiet]\n"
           "               [--monitor[=newton]]\n"
+          "  cellwork run --resume OUT.h5 [--quiet] [--monitor[=newton]]\n"
           "  cellwork mesh SCENE -o CELL.msh [--set section.key=value ...]\n"
           "  cellwork info OUT.h5 [--json]\n"
           "  cellwork history OUT.h5 STAGE --csv\n"
@@ -48,7 +50,7 @@ static int usage(FILE *f)
 
 /* Options shared by run and mesh. */
 typedef struct {
-  const char *scene, *out, *from;
+  const char *scene, *out, *from, *resume;
   char **sets;
   int nsets, quiet, monitor;
 } cli_opts;
@@ -64,6 +66,7 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
     else if (!strcmp(a, "--set") && i + 1 < argc) c->sets[c->nsets++] = argv[++i];
     else if (!strncmp(a, "--set=", 6)) c->sets[c->nsets++] = (char *)a + 6;
     else if (!strcmp(a, "--from") && i + 1 < argc) c->from = argv[++i];
+    else if (!strcmp(a, "--resume") && i + 1 < argc) c->resume = argv[++i];
     else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) c->quiet = 1;
     else if (!strcmp(a, "--monitor")) c->monitor = 1;
     else if (!strcmp(a, "--monitor=newton")) c->monitor = 2; /* and every Newton iterate */
@@ -75,6 +78,16 @@ static int parse_run_opts(int argc, char **argv, cli_opts *c)
       fprintf(stderr, "cellwork: unexpected argument '%s'\n", a);
       return -1;
     }
+  }
+  if (c->resume) {
+    /* the run goes on as it was: its scene, overrides and output are the file's */
+    if (c->scene || c->out || c->nsets || c->from) {
+      fprintf(stderr, "cellwork: --resume %s takes no scene, -o, --set or --from: the run "
+              "continues with the file's own\n", c->resume);
+      return -1;
+    }
+    c->out = c->resume;
+    return 0;
   }
   if (!c->scene) {
     fprintf(stderr, "cellwork: no scene file given\n");
@@ -98,7 +111,7 @@ static int cmd_run(int argc, char **argv)
     return usage(stderr);
   }
   cell_run_opts o = {.scene_path = c.scene, .nsets = c.nsets, .sets = c.sets, .out = c.out,
-                     .quiet = c.quiet, .monitor = c.monitor};
+                     .quiet = c.quiet, .monitor = c.monitor, .resume = c.resume != NULL};
   char from_file[4096];
   if (c.from) {
     /* FILE.h5:STAGE -- the stage is after the last colon */
@@ -123,6 +136,7 @@ static int cmd_mesh(int argc, char **argv)
   cli_opts c;
   int e = parse_run_opts(argc, argv, &c);
   if (e == -2) return CELL_EXIT_ERROR;
+  if (!e && c.resume) e = -1, fprintf(stderr, "cellwork: mesh: no --resume\n");
   if (e) {
     free(c.sets);
     return usage(stderr);

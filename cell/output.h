@@ -30,6 +30,11 @@ void cell_out_unlock(cell_out_lock_t *lk);
  * /scene (every effective key as an attribute "section.key" = value string), /mesh. */
 int cell_output_create(const char *path, const cell_scene *s, const cell_mesh *m,
                        const char *version);
+/* The same with the root attributes --resume needs: restart_from, for a run restarted
+ * after stage from_stage of another file (the stages up to it are copied, never run), and
+ * run_id, the name of this run that its checkpoints carry (either may be NULL). */
+int cell_output_create_from(const char *path, const cell_scene *s, const cell_mesh *m,
+                            const char *version, const char *from_stage, const char *run_id);
 
 /* Append /stages/<name> from a record (history, profiles, frames, checkpoint, status,
  * counters).  Replaces a group of the same name.  `order` is the stage's position in
@@ -37,6 +42,33 @@ int cell_output_create(const char *path, const cell_scene *s, const cell_mesh *m
  * ParaView sees every frame written so far. */
 int cell_output_write_stage(const char *path, const cell_mesh *m,
                             const cell_stage_record *r, int order);
+
+/* The checkpoint of a running stage (issue 13): the record so far with its checkpoint
+ * (the committed state) and the rest of what the stage needs to go on (rs), written as
+ * the file OUT.resume beside the output (replaced whole, through OUT.resume.part), from
+ * which `run --resume OUT` continues the stage.  It names the run (run_id: the output's
+ * root attribute of that name) and the stage; the run removes it once the stage is
+ * written, unless a signal stopped the stage.  A file of its own, not a group of the
+ * output: the output is copied whole at every change (output_txn.c) and HDF5 does not
+ * give back the space of a deleted group, so a checkpoint a minute inside it grew the
+ * file by its size every minute (71 MB instead of 1 MB for N = 24 with a checkpoint at
+ * every increment). */
+int cell_output_write_checkpoint(const char *path, const char *run_id, const cell_mesh *m,
+                                 const cell_stage_record *r, const cell_resume *rs, int order);
+
+/* Read OUT.resume back into r (history, profiles, frames, counters, checkpoint) and rs,
+ * for run run_id and stage, on the run's mesh m.  1 (nothing allocated) when there is
+ * none, or one of another run or stage; CW_ERR_INPUT for a damaged one.  Free with
+ * cell_record_free and cell_resume_free. */
+int cell_output_read_resume(const char *path, const char *run_id, const char *stage,
+                            const cell_mesh *m, cell_stage_record *r, cell_resume *rs);
+
+/* The scene of the run that wrote path (every effective key of /scene, its scene_path),
+ * the version that wrote it (into version[nv]), the stage a restarted run started after
+ * (root attribute restart_from; "" for a run from the start) and the run's id (run_id;
+ * "" for a file without one), for --resume. */
+int cell_output_read_scene(const char *path, cell_scene *sc, char *version, size_t nv,
+                           char *from, size_t nf, char *run_id, size_t nr);
 
 /* Write /results (replacing it). Undefined results (has_* = 0) are not written. */
 int cell_output_write_results(const char *path, const cell_results *res);

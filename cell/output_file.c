@@ -13,7 +13,9 @@
  *
  * /                       attributes: program = "cellwork", version, format_version (int,
  *                         1), scene_path, kind ("plane_strain" | "axisymmetric"), created
- *                         (UTC, "YYYY-MM-DDThh:mm:ssZ")
+ *                         (UTC, "YYYY-MM-DDThh:mm:ssZ"), run_id (the run's name, which its
+ *                         checkpoints OUT.resume carry: output.h), restart_from (a run
+ *                         started with --from: the stage after which it started)
  * /scene                  one string attribute per scene key, named "section.key", value
  *                         as the scene file would have it (cell_scene_foreach); creation
  *                         order is tracked, so readers list them in the scene's order

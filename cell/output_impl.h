@@ -73,6 +73,7 @@ typedef struct {
   const char *path;
   char part[4096 + 8];
   hid_t f;
+  int plain;               /* a file without an XDMF companion (a stage's checkpoint) */
 } cell_out_txn;
 int cell_out_txn_begin(const char *path, int create, cell_out_txn *t);
 int cell_out_txn_commit(cell_out_txn *t);

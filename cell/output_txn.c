@@ -217,5 +217,5 @@ int cell_out_txn_commit(cell_out_txn *t)
     sync_path(".", 1);
   }
   /* the XDMF from the complete file: it never names a stage the file does not hold */
-  return cell_output_write_xdmf(t->path);
+  return t->plain ? 0 : cell_output_write_xdmf(t->path);
 }

@@ -9,6 +9,7 @@
 
 #include <hdf5.h>
 
+#include "cell.h"
 #include "cw_err.h"
 #include "h5io.h"
 #include "output_impl.h"
@@ -76,7 +77,7 @@ static int check_mesh(const cell_mesh *m)
 }
 
 static int output_create(const char *path, const cell_scene *s, const cell_mesh *m,
-                         const char *version)
+                         const char *version, const char *from_stage, const char *run_id)
 {
   int rc = 0;
   hid_t f = -1, g = -1;
@@ -95,6 +96,8 @@ static int output_create(const char *path, const cell_scene *s, const cell_mesh 
   TRY(cell_h5_attr_str(path, f, "scene_path", s->path));
   TRY(cell_h5_attr_str(path, f, "kind", s->kind == CW_AXISYMMETRIC ? "axisymmetric" : "plane_strain"));
   TRY(cell_h5_attr_str(path, f, "created", created));
+  if (from_stage) TRY(cell_h5_attr_str(path, f, "restart_from", from_stage));
+  if (run_id) TRY(cell_h5_attr_str(path, f, "run_id", run_id));
   TRY(cell_h5_group(path, f, "scene", 1, &g));
   scene_ctx sc = {path, g};
   rc = cell_scene_foreach(s, scene_attr, &sc);
@@ -111,14 +114,20 @@ done:
   return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
 }
 
-int cell_output_create(const char *path, const cell_scene *s, const cell_mesh *m,
-                       const char *version)
+int cell_output_create_from(const char *path, const cell_scene *s, const cell_mesh *m,
+                            const char *version, const char *from_stage, const char *run_id)
 {
   cell_h5_quiet q;
   cell_h5_quiet_begin(&q);
-  int rc = output_create(path, s, m, version);
+  int rc = output_create(path, s, m, version, from_stage, run_id);
   cell_h5_quiet_end(&q);
   return rc;
+}
+
+int cell_output_create(const char *path, const cell_scene *s, const cell_mesh *m,
+                       const char *version)
+{
+  return cell_output_create_from(path, s, m, version, NULL, NULL);
 }
 
 /* ---- stages ------------------------------------------------------------------------ */
@@ -371,6 +380,94 @@ int cell_output_write_stage(const char *path, const cell_mesh *m, const cell_sta
   cell_h5_quiet q;
   cell_h5_quiet_begin(&q);
   int rc = output_write_stage(path, m, r, order);
+  cell_h5_quiet_end(&q);
+  return rc;
+}
+
+/* ---- the checkpoint of a running stage -------------------------------------------- */
+
+/* What the stepper needs beyond the record (record.h: cell_resume), into g/resume.  A NaN
+ * (a stepper field without a value, e.g. an overshoot that lost its contact) is written
+ * as 0 with an attribute "<name>:nan" = 1: no NaN ever reaches the file. */
+static int write_resume(const char *file, hid_t g, const cell_resume *rs)
+{
+  int rc = 0;
+  hid_t sub = -1, stp = -1;
+  hsize_t n;
+  TRY(cell_h5_group(file, g, "resume", 0, &sub));
+  TRY(cell_h5_attr_double(file, sub, "wall", rs->wall));
+  TRY(cell_h5_attr_doubles(file, sub, "dW", 2, rs->dW));
+  TRY(cell_h5_attr_double(file, sub, "inc_deqps", rs->inc_deqps));
+  TRY(cell_h5_attr_ints(file, sub, "control", 2, rs->control));
+  TRY(cell_h5_attr_ints(file, sub, "unilateral", 2, rs->unilateral));
+  TRY(cell_h5_attr_doubles(file, sub, "force", 2, rs->force));
+  TRY(cell_h5_attr_int(file, sub, "have_factor", rs->have_factor));
+  TRY(cell_h5_attr_int(file, sub, "use_lu", rs->use_lu));
+  TRY(cell_h5_attr_int(file, sub, "chol_failures", rs->chol_failures));
+  TRY(cell_h5_attr_int(file, sub, "nnz", rs->nnz));
+  n = (hsize_t)rs->ndof;
+  TRY(cell_h5_doubles(file, sub, "du", 1, &n, rs->du));
+  n = (hsize_t)rs->nnz;
+  if (rs->factor_values) TRY(cell_h5_doubles(file, sub, "factor_values", 1, &n, rs->factor_values));
+  if (rs->symbolic_values)
+    TRY(cell_h5_doubles(file, sub, "symbolic_values", 1, &n, rs->symbolic_values));
+  TRY(cell_h5_group(file, sub, "stepper", 1, &stp));
+  for (int i = 0; i < rs->nfield; i++) {
+    const double v = rs->values[i];
+    TRY(cell_h5_attr_double(file, stp, rs->names[i], isnan(v) ? 0 : v));
+    if (isnan(v)) {
+      char nm[CELL_OUT_NAME_MAX];
+      snprintf(nm, sizeof(nm), "%s:nan", rs->names[i]);
+      TRY(cell_h5_attr_int(file, stp, nm, 1));
+    }
+  }
+done:
+  CLOSE(stp);
+  CLOSE(sub);
+  return rc;
+}
+
+static int output_write_checkpoint(const char *path, const char *run_id, const cell_mesh *m,
+                                   const cell_stage_record *r, const cell_resume *rs, int order)
+{
+  int rc = 0;
+  hid_t f = -1, g = -1;
+  char file[4096 + 16];
+  cell_out_txn t = {.f = -1, .plain = 1};
+  CW_CHECK(path && run_id && r && rs, CW_ERR_INTERNAL, "cell_output_write_checkpoint: NULL argument");
+  CW_CALL(check_mesh(m));
+  const char *stage =
+      (int)r->id >= 0 && r->id < CELL_STAGE_COUNT ? cell_stage_name(r->id) : NULL;
+  CW_CHECK(stage && cell_out_is_stage_name(stage) && r->has_checkpoint, CW_ERR_INTERNAL,
+           "cell_output_write_checkpoint: stage id %d, checkpoint %d", (int)r->id,
+           r->has_checkpoint);
+  CW_CALL(check_record(m, r));
+  CW_CALL(cell_out_sibling(path, ".resume", file, sizeof file));
+  TRY(cell_out_txn_begin(file, 1, &t));
+  f = t.f;
+  TRY(cell_h5_attr_str(file, f, "program", "cellwork"));
+  TRY(cell_h5_attr_str(file, f, "content", "checkpoint of a running stage"));
+  TRY(cell_h5_attr_str(file, f, "version", CELLWORK_VERSION));
+  TRY(cell_h5_attr_str(file, f, "run_id", run_id));
+  TRY(cell_h5_attr_str(file, f, "stage_name", stage));
+  const int dims[3] = {m->nnode, m->nelem, m->n_arc};
+  TRY(cell_h5_attr_ints(file, f, "mesh", 3, dims));
+  TRY(cell_h5_group(file, f, "stage", 0, &g));
+  TRY(write_stage_group(file, g, m, r, order));
+  TRY(write_resume(file, g, rs));
+  CLOSE(g);
+done:
+  CLOSE(g);
+  if (t.f < 0) return rc;
+  return rc == 0 ? cell_out_txn_commit(&t) : (cell_out_txn_abort(&t), rc);
+}
+
+int cell_output_write_checkpoint(const char *path, const char *run_id, const cell_mesh *m,
+                                 const cell_stage_record *r, const cell_resume *rs, int order)
+{
+  cell_h5_quiet q;
+  cell_h5_quiet_begin(&q);
+  int rc = output_write_checkpoint(path, run_id, m, r, rs, order);
   cell_h5_quiet_end(&q);
   return rc;
 }

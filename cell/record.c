@@ -163,11 +163,11 @@ static void frame_free(cell_frame *f)
 }
 
 /* Append a field frame at history row `row`: copies u [2*nnode], sig [4*ngp] and the point
- * fields (FRAME_GP) of the states gp [ngp]. */
-int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
-                          const double *u, const double *sig, const mat_state *gp)
+ * fields (FRAME_GP), of the states gp [ngp] or (gp NULL) from gpf[f] [ngp]. */
+static int add_frame(cell_stage_record *r, int row, int nnode, int ngp, const double *u,
+                     const double *sig, const mat_state *gp, const double *const *gpf)
 {
-  CW_CHECK(r && u && sig && gp, CW_ERR_INTERNAL, "cell_record_add_frame: NULL argument");
+  CW_CHECK(r && u && sig && (gp || gpf), CW_ERR_INTERNAL, "cell_record_add_frame: NULL argument");
   CW_CHECK(nnode > 0 && ngp > 0, CW_ERR_INTERNAL,
            "cell_record_add_frame: nnode = %d, ngp = %d", nnode, ngp);
   CW_CHECK(row >= 0 && row < r->nrow, CW_ERR_INTERNAL,
@@ -191,9 +191,22 @@ int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
   memcpy(f.sig, sig, 4 * (size_t)ngp * sizeof(double));
   for (int k = 0; k < CELL_FRAME_NGP; k++)
     for (int i = 0; i < ngp; i++)
-      memcpy(&f.gp[k][i], (const char *)&gp[i] + FRAME_GP[k].state, sizeof(double));
+      if (gp) memcpy(&f.gp[k][i], (const char *)&gp[i] + FRAME_GP[k].state, sizeof(double));
+      else f.gp[k][i] = gpf[k][i];
   r->frames[r->nframe++] = f;
   return 0;
+}
+
+int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
+                          const double *u, const double *sig, const mat_state *gp)
+{
+  return add_frame(r, row, nnode, ngp, u, sig, gp, NULL);
+}
+
+int cell_record_add_frame_fields(cell_stage_record *r, int row, int nnode, int ngp,
+                                 const double *u, const double *sig, const double *const *gp)
+{
+  return add_frame(r, row, nnode, ngp, u, sig, NULL, gp);
 }
 
 /* Allocate every array of a checkpoint, zeroed (ngp = 4 nelem); the caller fills them.
@@ -289,4 +302,14 @@ void cell_record_free(cell_stage_record *r)
   free(r->frames);
   cell_checkpoint_free(&r->ck);
   memset(r, 0, sizeof(*r));
+}
+
+void cell_resume_free(cell_resume *rs)
+{
+  if (!rs) return;
+  free(rs->values);
+  free(rs->du);
+  free(rs->factor_values);
+  free(rs->symbolic_values);
+  memset(rs, 0, sizeof(*rs));
 }

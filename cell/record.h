@@ -134,6 +134,29 @@ typedef struct {
   double t_assembly, t_factor, t_solve, t_wall;
 } cell_stage_record;
 
+/* A running stage between two increments, beside its record so far (whose checkpoint
+ * holds the model's committed state and the stage's starting reactions): what else the
+ * stage needs to go on as if it had never stopped (cell_stage_resume, issue 13).  Plain
+ * data that owns its arrays; written to /stages/<name>.resume and read back. */
+typedef struct {
+  int nfield;
+  const char *const *names;  /* the stepper's scalars (static names) ... */
+  double *values;            /* ... [nfield] and their values (NaN possible) */
+  int ndof;
+  double *du;                /* [ndof] the last committed increment (the predictor's) */
+  double dW[2], inc_deqps;   /* ... of the planes; its plastic flow */
+  int control[2], unilateral[2]; /* the planes as the stage holds them now */
+  double force[2];
+  /* the linear solver: reuse of the factorization, its method, and the values it
+   * factorized and UMFPACK analysed ([nnz] each, NULL when none) */
+  int have_factor, use_lu, chol_failures, nnz;
+  double *factor_values, *symbolic_values;
+  double wall;               /* the run's wall time at the checkpoint, s */
+} cell_resume;
+
+/* Free the arrays of rs and zero it. */
+void cell_resume_free(cell_resume *rs);
+
 /* Results of a run (SPEC section 7); NaN never reaches the file: a quantity that is
  * undefined has its flag cleared and is written as JSON null / absent attribute. */
 typedef struct {
@@ -172,6 +195,9 @@ int cell_record_add_row(cell_stage_record *r, const double row[CELL_H_NCOL],
  * [4*ngp] and the eqps, omega and D of gp [ngp]. */
 int cell_record_add_frame(cell_stage_record *r, int row, int nnode, int ngp,
                           const double *u, const double *sig, const mat_state *gp);
+/* The same from the point fields themselves: gp[f] [ngp] for each cell_frame_gp f. */
+int cell_record_add_frame_fields(cell_stage_record *r, int row, int nnode, int ngp,
+                                 const double *u, const double *sig, const double *const *gp);
 /* Allocate the arrays of ck, zeroed, ngp = 4 nelem; ck must not own arrays.  The scalars
  * (W, time, damage_on, F_start) are kept as they are. */
 int cell_checkpoint_alloc(cell_checkpoint *ck, int nnode, int nelem, int n_arc);

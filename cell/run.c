@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "cell.h"
@@ -35,7 +36,7 @@ typedef struct {
   int started;
   atomic_int got;
   atomic_int answered; /* the run has seen `got` and is writing what it has, or ending */
-  char part[4096 + 8], lock[4096 + 8];
+  char part[4096 + 8], lock[4096 + 8], rpart[4096 + 16];
 } run_signals;
 
 static void say(const char *s) { (void)!write(2, s, strlen(s)); }
@@ -55,6 +56,7 @@ static void *watch(void *arg)
                     : "cellwork: interrupted (SIGTERM): ending now; the output holds what was "
                       "complete\n");
   if (rs->part[0]) unlink(rs->part);
+  if (rs->rpart[0]) unlink(rs->rpart);
   if (rs->lock[0]) unlink(rs->lock);
   _exit(CELL_EXIT_SIGNAL);
 }
@@ -260,15 +262,15 @@ static int check_out_path(const cell_run_opts *o, const char *what, const char *
   if (!*p) return fprintf(stderr, "cellwork: -o: an empty path\n"), CELL_EXIT_INPUT;
   if (!*base || !strcmp(base, ".") || !strcmp(base, ".."))
     return fprintf(stderr, "cellwork: %s %s: a directory, not a file\n", what, p), CELL_EXIT_INPUT;
-  /* the longest name written is the path with ".part" or ".lock" */
-  if (strlen(p) + 8 >= PATH_MAX || strlen(base) + 8 > NAME_MAX)
+  /* the longest name written is the path with ".resume.part" */
+  if (strlen(p) + 16 >= PATH_MAX || strlen(base) + 16 > NAME_MAX)
     return fprintf(stderr, "cellwork: %s %s: the path is too long\n", what, p), CELL_EXIT_INPUT;
   if (stat(p, &st) == 0 && !S_ISREG(st.st_mode)) {
     fprintf(stderr, "cellwork: %s %s: %s, not a regular file\n", what, p,
             S_ISDIR(st.st_mode) ? "a directory" : "a device or special file");
     return CELL_EXIT_INPUT;
   }
-  if (same_file(p, o->scene_path)) {
+  if (o->scene_path && same_file(p, o->scene_path)) {
     fprintf(stderr, "cellwork: %s %s: that is the scene this run reads\n", what, p);
     return CELL_EXIT_INPUT;
   }
@@ -303,6 +305,10 @@ static int check_paths(const cell_run_opts *o)
   if ((st = check_out_path(o, "-o's working copy", x))) return st;
   snprintf(x, sizeof x, "%s.lock", o->out);
   if ((st = check_out_path(o, "-o's lock", x))) return st;
+  snprintf(x, sizeof x, "%s.resume", o->out);
+  if ((st = check_out_path(o, "-o's checkpoint", x))) return st;
+  snprintf(x, sizeof x, "%s.resume.part", o->out);
+  if ((st = check_out_path(o, "-o's checkpoint working copy", x))) return st;
   if (o->from_file) {
     struct stat fs;
     if (stat(o->from_file, &fs) != 0 || !S_ISREG(fs.st_mode)) {
@@ -348,6 +354,7 @@ static int plan(const cell_run_opts *o, const cell_scene *sc, cell_stage_id *fro
  * the probes start from, the writer's lock and the signal watcher. */
 typedef struct {
   const cell_run_opts *o;
+  const cell_scene *sc;
   cell_mesh *mesh;
   cell_model *md;
   cell_stage_record recs[2 * CELL_MAX_STAGES];
@@ -358,7 +365,63 @@ typedef struct {
   progress_ctx pc;
   cell_out_lock_t lock;
   run_signals sig;
+  /* checkpoints of the running stage: the last write of the file (a checkpoint is due
+   * run.checkpoint_every seconds after it), a failed one said once */
+  double last_write;
+  int ckpt_warned;
+  char run_id[64];        /* the output's run_id, which its checkpoints carry */
+  /* --resume: the checkpoint of the first stage to run, if the file has one */
+  cell_stage_record resume_rec;
+  cell_resume resume;
+  int have_resume;
 } run_ctx;
+
+/* ---- checkpoints of the running stage (issue 13) ------------------------------------------
+
+ * Written as /stages/<name>.resume (output.h) at the first clean point -- between two
+ * increments -- run.checkpoint_every seconds after the last write of the file, and when
+ * a signal stops the stage (its last clean point).  A write copies the whole file
+ * (output_txn.c): 17 MB for the default scene's whole life, some 20 ms, so once a minute
+ * costs nothing measurable.  A checkpoint that cannot be written (a full disk) leaves the
+ * file as it was, with the one before: the run says so once and goes on, since the
+ * stage itself may still be written when it ends. */
+static void remove_checkpoint(const char *out)
+{
+  char p[4096 + 16];
+  snprintf(p, sizeof p, "%s.resume", out);
+  unlink(p);
+}
+
+/* A name for this run, which its checkpoints carry: a checkpoint left by another run on the
+ * same path is never taken for this one's. */
+static void make_run_id(char *buf, size_t n)
+{
+  struct timespec t;
+  clock_gettime(CLOCK_REALTIME, &t);
+  snprintf(buf, n, "%lld.%09ld-%d", (long long)t.tv_sec, t.tv_nsec, (int)getpid());
+}
+
+static int checkpoint_due(void *ctx)
+{
+  const run_ctx *c = ctx;
+  return cell_clock() - c->last_write >= c->sc->checkpoint_every;
+}
+
+static int checkpoint(void *ctx, const cell_stage_record *r, const cell_resume *rs)
+{
+  run_ctx *c = ctx;
+  int rc = cell_output_write_checkpoint(c->o->out, c->run_id, c->mesh, r, rs, c->order);
+  c->last_write = cell_clock();
+  if (rc == CW_ERR_MEM) return rc;
+  if (rc < 0 && !c->ckpt_warned) {
+    fprintf(stderr, "cellwork: %s: the checkpoint of %s after increment %d was not written "
+            "(above); the run goes on, and --resume would go on from the one before\n",
+            c->o->out, cell_stage_name(r->id),
+            r->nrow > 0 ? (int)r->rows[(size_t)(r->nrow - 1) * CELL_H_NCOL + CELL_H_INCREMENT] : 0);
+    c->ckpt_warned = 1;
+  }
+  return 0;
+}
 
 /* The source run's stages up to the restart point come along, so that the new file (and
  * its results) describe the whole life.  They are read -- and so checked: shapes, finite
@@ -396,21 +459,42 @@ static int run_stage(run_ctx *c, const cell_stage_def *d, int *end)
 {
   const cell_run_opts *o = c->o;
   *end = 0;
-  /* both probes start from one state: the end of the last stage that is not a probe */
-  if (cell_stage_is_probe(d->id) && c->have_base && cell_model_load(c->md, &c->base))
-    return *end = 1, CELL_EXIT_ERROR;
   cell_stage_record *r = &c->recs[c->nrec];
-  if (cell_record_init(r, d->id, c->mesh->n_arc)) return *end = 1, CELL_EXIT_ERROR;
+  const int resumed = c->have_resume;
+  if (resumed) {
+    /* the stage goes on from its checkpoint, which holds its own state */
+    *r = c->resume_rec;
+    memset(&c->resume_rec, 0, sizeof c->resume_rec);
+    c->have_resume = 0;
+  } else {
+    /* both probes start from one state: the end of the last stage that is not a probe */
+    if (cell_stage_is_probe(d->id) && c->have_base && cell_model_load(c->md, &c->base))
+      return *end = 1, CELL_EXIT_ERROR;
+    if (cell_record_init(r, d->id, c->mesh->n_arc)) return *end = 1, CELL_EXIT_ERROR;
+  }
   c->nrec++;
   c->pc.stage = cell_stage_name(d->id);
   const cell_stage_hooks hk = {.t_run0 = c->t0, .progress = progress, .pctx = &c->pc,
                                .interrupted = poll_signals, .ictx = &c->sig,
                                .monitor = o->monitor ? monitor : NULL,
-                               .newton = o->monitor > 1 ? newton_monitor : NULL};
-  int rc = cell_stage_run(c->md, d, &hk, r);
+                               .newton = o->monitor > 1 ? newton_monitor : NULL,
+                               .checkpoint_due = checkpoint_due, .checkpoint = checkpoint,
+                               .cctx = c};
+  int rc = resumed ? cell_stage_resume(c->md, d, &hk, r, &c->resume)
+                   : cell_stage_run(c->md, d, &hk, r);
+  cell_resume_free(&c->resume);
   if (c->pc.tty) fprintf(stderr, "\n");
+  if (rc == CW_ERR_INPUT) {
+    /* a checkpoint that does not fit this run (the message above): nothing written */
+    fprintf(stderr, "cellwork: %s.resume cannot be continued from; remove it, and --resume "
+            "starts %s again from its start\n", o->out, cell_stage_name(d->id));
+    return *end = 1, CELL_EXIT_INPUT;
+  }
   if (rc < 0 || cell_output_write_stage(o->out, c->mesh, r, c->order++))
     return *end = 1, CELL_EXIT_ERROR;
+  c->last_write = cell_clock();
+  /* the stage is in the file: its checkpoint is done with, unless a signal stopped it */
+  if (r->end != CELL_REASON_INTERRUPTED) remove_checkpoint(o->out);
   if (!o->quiet)
     fprintf(stderr, "cellwork: %s: %s (%s), %d increments, %d Newton iterations, %.1f s\n",
             cell_stage_name(d->id), r->status ? "stopped" : "converged", r->reason,
@@ -457,6 +541,135 @@ static int setup(run_ctx *c, cell_scene *sc, cell_stage_id *from_id, cell_stage_
   return 0;
 }
 
+/* ---- --resume ----------------------------------------------------------------------------
+
+ * The file says how far the run got: its stages, in the scene's order, each either done
+ * (written, and not stopped by a signal) or not; the first that is not done runs again --
+ * from its checkpoint (OUT.resume, output.h) when there is one, else from its start
+ * (the end of the stage before, as a run --from starts) -- and the rest after it.  The
+ * stages done are read back as they are, for the results and as the state the next
+ * stages start from; the run ends as the uninterrupted run would have (a stage stopped
+ * short of its end, not a probe, ends it). */
+
+/* A text list of the stages of recs (",", at most n chars) */
+static void done_list(const run_ctx *c, char *buf, size_t n)
+{
+  buf[0] = '\0';
+  for (int i = 0; i < c->nrec; i++) {
+    size_t l = strlen(buf);
+    snprintf(buf + l, n - l, "%s%s", i ? ", " : "", cell_stage_name(c->recs[i].id));
+  }
+  if (!c->nrec) snprintf(buf, n, "none");
+}
+
+static int setup_resume(run_ctx *c, cell_scene *sc, cell_stage_def *defs, int *nrun, int *status)
+{
+  const cell_run_opts *o = c->o;
+  struct stat st;
+  *nrun = 0;
+  *status = 0;
+  if (stat(o->out, &st) != 0 || !S_ISREG(st.st_mode)) {
+    fprintf(stderr, "cellwork: --resume %s: %s\n", o->out,
+            errno == ENOENT ? "no such file" : "not a regular file");
+    return CELL_EXIT_INPUT;
+  }
+  /* the paths it writes, as a run's; then the writer's lock: no other run may write the
+   * file while this one reads it */
+  int e = check_paths(o);
+  if (e) return e;
+  if (cell_out_lock(o->out, &c->lock)) return CELL_EXIT_INPUT;
+  snprintf(c->sig.lock, sizeof c->sig.lock, "%s", c->lock.path);
+  char version[64], from[64];
+  if (cell_output_read_scene(o->out, sc, version, sizeof version, from, sizeof from, c->run_id,
+                             sizeof c->run_id))
+    return CELL_EXIT_INPUT;
+  if (strcmp(version, CELLWORK_VERSION)) {
+    fprintf(stderr, "cellwork: --resume %s: written by cellwork %s, this is %s: a run goes on "
+            "only with the program that began it\n", o->out, version, CELLWORK_VERSION);
+    return CELL_EXIT_INPUT;
+  }
+  cell_stage_id from_id = CELL_STAGE_COUNT;
+  if (from[0] && cell_stage_by_name(from, &from_id)) {
+    fprintf(stderr, "cellwork: --resume %s: restart_from \"%s\" is not a stage\n", o->out, from);
+    return CELL_EXIT_INPUT;
+  }
+  if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
+  if (cell_mesh_create(sc, &c->mesh) || cell_model_create(sc, c->mesh, &c->md))
+    return CELL_EXIT_ERROR;
+  if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
+  double wall = 0; /* the history's wall time where the run stopped */
+  int i = 0, ended = 0;
+  for (; i < sc->n_stages && !ended; i++) {
+    const cell_stage_id id = sc->stages[i];
+    const char *name = cell_stage_name(id);
+    cell_stage_record *r = &c->recs[c->nrec];
+    int rc = cell_output_read_stage(o->out, name, r);
+    if (rc < 0) return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
+    /* copied from the source of a restart (or not there), never run by this run */
+    const int copied = from[0] && cell_stage_rank(id) <= cell_stage_rank(from_id);
+    if (rc > 0 && copied) continue;
+    if (rc > 0 || (r->end == CELL_REASON_INTERRUPTED && !copied)) {
+      if (rc == 0) cell_record_free(r);
+      break; /* the first stage to run */
+    }
+    c->nrec++;
+    c->order++;
+    if (r->nrow > 0) wall = fmax(wall, r->rows[(size_t)(r->nrow - 1) * CELL_H_NCOL + CELL_H_WALL]);
+    if (!cell_stage_is_probe(id)) {
+      cell_checkpoint_free(&c->base);
+      e = cell_output_read_checkpoint(o->out, name, c->mesh, &c->base);
+      if (e) return e == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
+      c->have_base = 1;
+    }
+    if (r->status) {
+      /* as run_stage: a stage that stopped ends the run, unless it is a probe */
+      *status = CELL_EXIT_STOPPED;
+      ended = !cell_stage_is_probe(id);
+    }
+  }
+  if (c->have_base && cell_model_load(c->md, &c->base)) return CELL_EXIT_INPUT;
+  char done[256];
+  done_list(c, done, sizeof done);
+  if (ended || i >= sc->n_stages) {
+    fprintf(stderr, "cellwork: --resume %s: the run is complete (stages %s): its results are "
+            "written again\n", o->out, done);
+    c->t0 = cell_clock() - wall;
+    return 0;
+  }
+  for (int j = i; j < sc->n_stages; j++) {
+    if (cell_stage_define(sc, sc->stages[j], &defs[*nrun])) {
+      fprintf(stderr, "cellwork: %s: [run] stages: stage '%s' cannot run in this scene\n",
+              o->out, cell_stage_name(sc->stages[j]));
+      return CELL_EXIT_INPUT;
+    }
+    (*nrun)++;
+  }
+  const char *next = cell_stage_name(sc->stages[i]);
+  /* (a file written before checkpoints has no run_id, and no checkpoint) */
+  int rc = c->run_id[0] ? cell_output_read_resume(o->out, c->run_id, next, c->mesh,
+                                                  &c->resume_rec, &c->resume)
+                        : 1;
+  if (rc == CW_ERR_INPUT)
+    fprintf(stderr, "cellwork: --resume %s: its checkpoint %s.resume is damaged (above): not "
+            "used\n", o->out, o->out);
+  else if (rc < 0)
+    return CELL_EXIT_ERROR;
+  c->have_resume = rc == 0;
+  if (c->have_resume) {
+    const cell_stage_record *r = &c->resume_rec;
+    wall = c->resume.wall;
+    fprintf(stderr, "cellwork: --resume %s: stages done: %s; %s goes on from its checkpoint "
+            "after increment %d (%.1f s into the run)\n", o->out, done, next,
+            (int)r->rows[(size_t)(r->nrow - 1) * CELL_H_NCOL + CELL_H_INCREMENT], wall);
+  } else {
+    fprintf(stderr, "cellwork: --resume %s: stages done: %s; %s starts again from its start "
+            "(the file has no checkpoint of it)\n", o->out, done, next);
+  }
+  /* the history's wall column goes on from where the run stopped */
+  c->t0 = cell_clock() - wall;
+  return 0;
+}
+
 int cell_run(const cell_run_opts *o)
 {
   run_ctx *c = calloc(1, sizeof *c);
@@ -471,14 +684,26 @@ int cell_run(const cell_run_opts *o)
   cell_scene sc;
   cell_stage_id from_id;
   cell_stage_def defs[CELL_MAX_STAGES];
-  int nrun = 0;
-  if ((exit_status = setup(c, &sc, &from_id, defs, &nrun))) goto out;
-  snprintf(c->sig.part, sizeof c->sig.part, "%s.part", o->out);
-  if (cell_output_create(o->out, &sc, c->mesh, CELLWORK_VERSION)) {
-    exit_status = CELL_EXIT_ERROR;
-    goto out;
+  int nrun = 0, resumed_status = 0;
+  c->sc = &sc;
+  snprintf(c->sig.rpart, sizeof c->sig.rpart, "%s.resume.part", o->out);
+  if (o->resume) {
+    if ((exit_status = setup_resume(c, &sc, defs, &nrun, &resumed_status))) goto out;
+    snprintf(c->sig.part, sizeof c->sig.part, "%s.part", o->out);
+    exit_status = resumed_status;
+  } else {
+    if ((exit_status = setup(c, &sc, &from_id, defs, &nrun))) goto out;
+    snprintf(c->sig.part, sizeof c->sig.part, "%s.part", o->out);
+    make_run_id(c->run_id, sizeof c->run_id);
+    if (cell_output_create_from(o->out, &sc, c->mesh, CELLWORK_VERSION, o->from_stage,
+                                c->run_id)) {
+      exit_status = CELL_EXIT_ERROR;
+      goto out;
+    }
+    remove_checkpoint(o->out); /* an earlier run's on this path */
+    if (o->from_stage && (exit_status = copy_source(c))) goto out;
   }
-  if (o->from_stage && (exit_status = copy_source(c))) goto out;
+  c->last_write = cell_clock();
   for (int i = 0, end = 0; i < nrun && !end; i++) {
     int st = run_stage(c, &defs[i], &end);
     if (st) exit_status = st;
@@ -494,6 +719,8 @@ out:
    * interrupted, as the README promises for a signal at any moment */
   if (atomic_load(&c->sig.got) && exit_status != CELL_EXIT_ERROR) exit_status = CELL_EXIT_SIGNAL;
   cell_out_unlock(&c->lock);
+  cell_record_free(&c->resume_rec);
+  cell_resume_free(&c->resume);
   for (int i = 0; i < c->nrec; i++) cell_record_free(&c->recs[i]);
   cell_checkpoint_free(&c->base);
   cell_model_destroy(&c->md);

@@ -96,7 +96,7 @@ enum {
   K_TOL_FORCE, K_TOL_DISP, K_MAX_IT, K_TARGET_IT, K_GROWTH, K_CUT, K_MIN_STEP, K_MAX_STEP,
   K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_DEQPS, K_STEP_DD,
   K_TOGGLES, K_RELEASE, K_KRYLOV_RTOL, K_BACKTRACKS, K_STALL, K_JUMPS, K_FALLBACKS, K_TIP_D,
-  K_STAGES, K_FRAMES,
+  K_STAGES, K_FRAMES, K_CHECKPOINT,
   NKEY
 };
 
@@ -304,6 +304,10 @@ static const scene_key keys[NKEY] = {
                 .doc = "the stages to run"},
   [K_FRAMES] = {KI("run", "frames_every"), .def = "0", GE(0), AT(frames_every),
                 .doc = "field frames every k increments; 0 = at stage ends only"},
+  [K_CHECKPOINT] = {KD("run", "checkpoint_every"), .def = "60", GE(0), AT(checkpoint_every),
+                    .doc = "wall seconds between two checkpoints of the running stage, from "
+                           "which `run --resume` continues a killed run; 0 = after every "
+                           "increment"},
 };
 
 #undef AT

@@ -94,6 +94,7 @@ typedef struct {
   int n_stages;
   cell_stage_id stages[CELL_MAX_STAGES];
   int frames_every;       /* field frames every k increments; 0 = stage ends only */
+  double checkpoint_every; /* wall seconds between checkpoints of a running stage */
 
   /* Where the scene came from, for messages and the output file. */
   char path[1024];

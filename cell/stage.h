@@ -137,6 +137,15 @@ typedef struct {
   /* every Newton iterate of increment inc (the one being tried) of stage */
   void (*newton)(void *ctx, cell_stage_id stage, int inc, const cell_newton_iterate *it);
   void *nctx;
+  /* Checkpoints of the running stage (issue 13): checkpoint_due is asked at every clean
+   * point -- between two increments, the only moments from which a stage can go on as if
+   * it had never stopped -- and when it says yes, checkpoint receives the record so far
+   * (its checkpoint: the committed state) and the rest of the state (record.h).  A stage
+   * that a signal stops hands over its last clean point too, when nothing was committed
+   * since.  A negative return of checkpoint is an error that ends the run. */
+  int (*checkpoint_due)(void *ctx);
+  int (*checkpoint)(void *ctx, const cell_stage_record *r, const cell_resume *rs);
+  void *cctx;
 } cell_stage_hooks;
 
 /* Run stage def on model md from its committed state; fills record r (initialized by the
@@ -144,5 +153,15 @@ typedef struct {
  * why, r->counts what the stepper did), or a negative error. */
 int cell_stage_run(cell_model *md, const cell_stage_def *def, const cell_stage_hooks *hooks,
                    cell_stage_record *r);
+
+/* Go on with stage def from a checkpoint: r is the record so far (history, profiles,
+ * frames, counters, and its checkpoint: the committed state, loaded into md here), rs the
+ * rest (cell_stage_hooks.checkpoint).  The stage then runs as cell_stage_run would have
+ * from that point, bit for bit; the counters of r grow from the values they had. */
+int cell_stage_resume(cell_model *md, const cell_stage_def *def, const cell_stage_hooks *hooks,
+                      cell_stage_record *r, const cell_resume *rs);
+
+/* The names of the stepper's scalars in a checkpoint (cell_resume.names), *n of them. */
+const char *const *cell_stage_resume_fields(int *n);
 
 #endif

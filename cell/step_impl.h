@@ -50,6 +50,35 @@ typedef enum {
   CELL_VERDICT_STUCK       /* the arc moved nothing */
 } cell_verdict;
 
+/* ---- the last clean point (stage_resume.c) ---------------------------------------------------- */
+
+/* The stepper's scalars that a resumed stage needs: every field of cell_stepper and of
+ * its controls that carries over from one increment to the next (stage_resume.c lists
+ * them by name). */
+enum { CELL_STEP_NFIELD = 41 };
+
+/* The state at the top of the stepper's loop, between two increments: the only moment at
+ * which a stage can be continued as if it had never stopped.  Taken at every such moment
+ * (a few hundred scalars, and a copy of the factorized values when a factorization
+ * happened since); a checkpoint is written from it, at once when one is due, or when a
+ * signal stops the stage mid-increment and nothing was committed since (the mark is
+ * then still the state to go on from). */
+typedef struct {
+  int valid;
+  int n_commit;            /* the model's commits at the mark: one since makes it stale */
+  double values[CELL_STEP_NFIELD];
+  int control[2], unilateral[2];
+  double force[2];
+  int have_factor, use_lu, chol_failures, nnz;
+  int numeric, symbolic;   /* the solver's factorizations and analyses at the last copy */
+  double *factor_values, *symbolic_values; /* [nnz], owned; NULL when the solver has none */
+  int has_factor_values, has_symbolic_values;
+  /* the record's counters at the mark, relative to the start of this run of the stage */
+  int factorizations, nsymbolic;
+  double t_factor, t_solve, t_assembly, t_wall;
+  double clock;            /* when it was taken */
+} cell_mark;
+
 /* ---- the stepper ---------------------------------------------------------------------------- */
 
 typedef struct cell_stepper {
@@ -76,6 +105,13 @@ typedef struct cell_stepper {
   cell_stage_end end;      /* the stage ends when end.reason is set */
   double row[CELL_H_NCOL]; /* the last history row */
   double *work;            /* [4 n_arc] the profiles of a row */
+  /* checkpoints (stage_resume.c): the last clean point, the solver's and the model's
+   * counters at the start of this run of the stage, and the checkpoint handed to the
+   * caller */
+  cell_mark mark;
+  cell_ls_stats ls0;
+  double t_asm0, t0;
+  cell_resume rs;
 } cell_stepper;
 
 /* The monotone stage quantity that landings aim at (RD, a/R, 1 - F/F_start). */
@@ -88,6 +124,15 @@ int cell_stepper_accept(cell_stepper *S, double travel, double dt, int iters, in
 /* Tell the monitor (if any). */
 void cell_stepper_event(const cell_stepper *S, cell_event_kind kind, int arc, double size,
                         int iterations, const char *what);
+
+/* Checkpoints (stage_resume.c).  mark: the top of the loop is a clean point; save: hand
+ * a checkpoint of the mark to the caller's hook when one is due (force: the stage stops on
+ * a signal, if the mark is still the committed state); restore: the stepper and the
+ * model from a checkpoint (cell_stage_resume). */
+int cell_stepper_mark(cell_stepper *S);
+int cell_stepper_save(cell_stepper *S, int force);
+int cell_stepper_restore(cell_stepper *S, const cell_resume *rs);
+void cell_stepper_free(cell_stepper *S);
 
 /* Displacement control (control_disp.c). */
 void cell_disp_start(cell_disp_ctl *dc, const cell_stepper *S);

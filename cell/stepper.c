@@ -107,11 +107,14 @@ static void newton_seen(void *ctx, const cell_newton_iterate *it)
   S->hk->newton(S->hk->nctx, S->def->id, S->inc + 1, it);
 }
 
-/* The stage's controls on the planes, the starting state recorded (row 0). */
-static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
+/* The stepper of stage def on md, before its first increment or a resumed one. */
+static int setup(cell_stepper *S, cell_model *md, const cell_stage_def *def,
                  const cell_stage_hooks *hk, cell_stage_record *r)
 {
   memset(S, 0, sizeof *S);
+  cell_linsolve_stats(md->ls, &S->ls0);
+  S->t_asm0 = md->t_assembly;
+  S->t0 = cell_clock();
   S->md = md;
   S->def = def;
   S->so = &def->step_opts;
@@ -132,6 +135,14 @@ static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
   S->R = md->sc->radius;
   S->work = malloc((size_t)(4 * md->m->n_arc > 0 ? 4 * md->m->n_arc : 1) * sizeof(double));
   if (!S->work) return CW_ERROR(CW_ERR_MEM, "out of memory");
+  return 0;
+}
+
+/* The stage's controls on the planes, the starting state recorded (row 0). */
+static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
+                 const cell_stage_hooks *hk, cell_stage_record *r)
+{
+  CW_CALL(setup(S, md, def, hk, r));
   /* an absent plane holds nothing */
   for (int q = 0; q < 2; q++) {
     md->pl[q].control = def->control[q];
@@ -154,8 +165,9 @@ static int begin(cell_stepper *S, cell_model *md, const cell_stage_def *def,
 
 /* The stage's end: its reason, counters, checkpoint and final frame, the solver's
  * statistics. */
-static int finish(cell_stepper *S, const cell_ls_stats *ls0, double t_asm0, double t0)
+static int finish(cell_stepper *S)
 {
+  const cell_ls_stats *ls0 = &S->ls0;
   cell_model *md = S->md;
   cell_stage_record *r = S->r;
   S->end.tips = S->count[CELL_COUNT_CRACK_TIP];
@@ -174,19 +186,23 @@ static int finish(cell_stepper *S, const cell_ls_stats *ls0, double t_asm0, doub
   CW_CALL(cell_record_add_frame(r, r->nrow - 1, md->nnode, md->ngp, md->u, md->sig, md->gp));
   cell_ls_stats ls1;
   cell_linsolve_stats(md->ls, &ls1);
-  r->factorizations = ls1.numeric - ls0->numeric;
-  r->symbolic = ls1.symbolic - ls0->symbolic;
-  r->t_factor = ls1.t_numeric - ls0->t_numeric + ls1.t_symbolic - ls0->t_symbolic;
-  r->t_solve = ls1.t_solve - ls0->t_solve;
-  r->t_assembly = md->t_assembly - t_asm0;
-  r->t_wall = cell_clock() - t0;
+  /* (a resumed stage's record holds the counters of its earlier runs) */
+  r->factorizations += ls1.numeric - ls0->numeric;
+  r->symbolic += ls1.symbolic - ls0->symbolic;
+  r->t_factor += ls1.t_numeric - ls0->t_numeric + ls1.t_symbolic - ls0->t_symbolic;
+  r->t_solve += ls1.t_solve - ls0->t_solve;
+  r->t_assembly += md->t_assembly - S->t_asm0;
+  r->t_wall += cell_clock() - S->t0;
   return 0;
 }
 
-static int run(cell_stepper *S)
+static int run(cell_stepper *S, int resumed)
 {
-  if (cell_end_begin(S)) return 0;
+  if (!resumed && cell_end_begin(S)) return 0;
   for (;;) {
+    /* a clean point: what a checkpoint saves, and one written if it is due */
+    CW_CALL(cell_stepper_mark(S));
+    CW_CALL(cell_stepper_save(S, 0));
     if (cell_end_loop(S)) return 0;
     cell_trial t;
     CW_CALL(S->ac.on ? cell_arc_trial(&S->ac, S, &t) : cell_disp_trial(&S->dc, S, &t));
@@ -232,16 +248,32 @@ static int run(cell_stepper *S)
   }
 }
 
+/* The loop, and the stage's end; a stage stopped by a signal leaves its last clean point
+ * as the checkpoint to resume from. */
+static int run_to_end(cell_stepper *S, int resumed)
+{
+  CW_CALL(run(S, resumed));
+  if (S->end.reason == CELL_REASON_INTERRUPTED) CW_CALL(cell_stepper_save(S, 1));
+  return finish(S);
+}
+
 int cell_stage_run(cell_model *md, const cell_stage_def *def, const cell_stage_hooks *hk,
                    cell_stage_record *r)
 {
-  cell_ls_stats ls0;
-  cell_linsolve_stats(md->ls, &ls0);
-  const double t_asm0 = md->t_assembly, t0 = cell_clock();
   cell_stepper S;
   int rc = begin(&S, md, def, hk, r);
-  if (!rc) rc = run(&S);
-  if (!rc) rc = finish(&S, &ls0, t_asm0, t0);
-  free(S.work);
+  if (!rc) rc = run_to_end(&S, 0);
+  cell_stepper_free(&S);
+  return rc;
+}
+
+int cell_stage_resume(cell_model *md, const cell_stage_def *def, const cell_stage_hooks *hk,
+                      cell_stage_record *r, const cell_resume *rs)
+{
+  cell_stepper S;
+  int rc = setup(&S, md, def, hk, r);
+  if (!rc) rc = cell_stepper_restore(&S, rs);
+  if (!rc) rc = run_to_end(&S, 1);
+  cell_stepper_free(&S);
   return rc;
 }

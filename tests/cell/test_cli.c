@@ -1746,6 +1746,181 @@ static void test_signal_in_setup(void **state)
   cmd_free(&c);
 }
 
+/* ---- resumable runs (issue 13, defect 9) -------------------------------------------------- */
+
+/* The whole life of the default cell at N = 24 (about 2 s alone), and with a checkpoint at
+ * every clean point (run.checkpoint_every = 0: every moment a kill can come has one
+ * close before it). */
+#define LIFE24 "studies/default.ini", "--set", "geometry.hoop_elements=24"
+
+/* Every stage of two files equal, history (but the wall time) and results to the bit. */
+static void expect_same_run(cmd *c, const char *a, const char *b)
+{
+  for (int i = 0; i < CELL_STAGE_COUNT; i++) {
+    const char *st = cell_stage_name((cell_stage_id)i);
+    cell_stage_record ra, rb;
+    int ea = cell_output_read_stage(a, st, &ra), eb = cell_output_read_stage(b, st, &rb);
+    expect(c, ea == eb && ea >= 0, "%s: read %d from %s, %d from %s", st, ea, a, eb, b);
+    if (ea == 0 && eb == 0) {
+      int same = ra.nrow == rb.nrow && ra.status == rb.status && !strcmp(ra.reason, rb.reason);
+      for (int k = 0; same && k < ra.nrow * CELL_H_NCOL; k++)
+        same = k % CELL_H_NCOL == CELL_H_WALL ||
+               !memcmp(&ra.rows[k], &rb.rows[k], sizeof(double));
+      expect(c, same, "%s: %d rows (%s) uninterrupted, %d rows (%s) resumed, not the same", st,
+             ra.nrow, ra.reason, rb.nrow, rb.reason);
+    }
+    if (ea == 0) cell_record_free(&ra);
+    if (eb == 0) cell_record_free(&rb);
+  }
+  static const char *const names[] = {"SN", "ST", "springback", "Rx", "Ry"};
+  for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
+    double v[2] = {NAN, NAN};
+    const char *f[2] = {a, b};
+    for (int j = 0; j < 2; j++) {
+      hid_t h = H5Fopen(f[j], H5F_ACC_RDONLY, H5P_DEFAULT);
+      hid_t at = h >= 0 ? H5Aopen_by_name(h, "results", names[k], H5P_DEFAULT, H5P_DEFAULT) : -1;
+      if (at >= 0) H5Aread(at, H5T_NATIVE_DOUBLE, &v[j]);
+      if (at >= 0) H5Aclose(at);
+      if (h >= 0) H5Fclose(h);
+    }
+    expect(c, isfinite(v[0]) && !memcmp(&v[0], &v[1], sizeof(double)),
+           "/results %s: %.17g uninterrupted, %.17g resumed", names[k], v[0], v[1]);
+  }
+}
+
+/* A run stopped at any moment -- SIGINT, SIGKILL, and a kill of the resumed run itself --
+ * goes on with --resume and ends with the uninterrupted run's every history value and
+ * result, to the bit; the resumed run says what it goes on from; a damaged checkpoint is
+ * said and not used (its stage starts again); nothing is left beside the output.  Before
+ * issue 13 a kill lost the running stage and nothing continued. */
+static void test_resume(void **state)
+{
+  tcase *t = *state;
+  char u[160], k[160];
+  path_in(t->dir, "u.h5", u, sizeof u);
+  path_in(t->dir, "k.h5", k, sizeof k);
+  cmd a;
+  cmd_init(&a);
+  cmd_args(&a, bin(), "run", LIFE24, "-o", u, "--quiet", (char *)NULL);
+  a.timeout = 120;
+  cmd_run(&a);
+  expect_status(&a, CELL_EXIT_OK);
+  finish(&a);
+  const double T = a.seconds;
+  cmd_free(&a);
+  /* SIGINT at a third of the life: exit 130, the stage so far and its checkpoint kept */
+  cmd b;
+  cmd_init(&b);
+  cmd_args(&b, bin(), "run", LIFE24, "--set", "run.checkpoint_every=0", "-o", k, "--quiet",
+           (char *)NULL);
+  b.timeout = 120;
+  b.signal_at = T / 3;
+  b.trigger_sig = SIGINT;
+  cmd_run(&b);
+  expect(&b, b.triggered, "SIGINT sent");
+  expect_status(&b, CELL_EXIT_SIGNAL);
+  expect_dir_is(&b, t->dir, "u.h5 u.xdmf k.h5 k.xdmf k.h5.resume");
+  finish(&b);
+  cmd_free(&b);
+  /* resumed, and killed (SIGKILL) a little later */
+  cmd c;
+  cmd_init(&c);
+  cmd_args(&c, bin(), "run", "--resume", k, (char *)NULL);
+  c.timeout = 120;
+  c.signal_at = T / 4;
+  c.trigger_sig = SIGKILL;
+  cmd_run(&c);
+  expect(&c, c.triggered && c.signo == SIGKILL, "SIGKILL sent and taken (exit %d, signal %d)",
+         c.status, c.signo);
+  expect_err_has(&c, "goes on from its checkpoint after increment");
+  finish(&c);
+  cmd_free(&c);
+  /* resumed to the end, from a damaged checkpoint: not used, the stage starts again */
+  char ck[170];
+  path_in(t->dir, "k.h5.resume", ck, sizeof ck);
+  FILE *g = fopen(ck, "w");
+  assert_non_null(g);
+  fputs("not a checkpoint\n", g);
+  fclose(g);
+  cmd d;
+  cmd_init(&d);
+  cmd_args(&d, bin(), "run", "--resume", k, "--quiet", (char *)NULL);
+  d.timeout = 120;
+  cmd_run(&d);
+  expect_status(&d, CELL_EXIT_OK);
+  expect_err_has(&d, "is damaged (above): not used");
+  expect_err_has(&d, "starts again from its start");
+  expect_same_run(&d, u, k);
+  expect_dir_is(&d, t->dir, "u.h5 u.xdmf k.h5 k.xdmf");
+  finish(&d);
+  cmd_free(&d);
+  /* a complete run: nothing to go on with, the same results written again */
+  cmd e;
+  cmd_init(&e);
+  cmd_args(&e, bin(), "run", "--resume", k, (char *)NULL);
+  cmd_run(&e);
+  expect_status(&e, CELL_EXIT_OK);
+  expect_err_has(&e, "the run is complete");
+  expect_same_run(&e, u, k);
+  finish(&e);
+  cmd_free(&e);
+}
+
+/* --resume of what cannot be resumed: exit 2 with a message, the file unchanged. */
+static void test_resume_bad(void **state)
+{
+  tcase *t = *state;
+  char missing[160], scene[160], out[160];
+  path_in(t->dir, "none.h5", missing, sizeof missing);
+  path_in(t->dir, "s.ini", scene, sizeof scene);
+  path_in(t->dir, "r.h5", out, sizeof out);
+  copy_file(MINIMAL, scene);
+  struct {
+    const char *args[6];
+    const char *msg;
+  } cases[] = {
+      {{"--resume", missing}, "no such file"},
+      {{"--resume", scene}, scene},
+      {{"--resume", t->dir}, "not a regular file"},
+      {{scene, "--resume", out}, "takes no scene"},
+      {{"--resume", out, "--set", "geometry.hoop_elements=30"}, "takes no scene, -o, --set"},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    cmd c;
+    cmd_init(&c);
+    cmd_arg(&c, bin());
+    cmd_arg(&c, "run");
+    for (int j = 0; j < 6 && cases[i].args[j]; j++) cmd_arg(&c, cases[i].args[j]);
+    cmd_run(&c);
+    expect_status(&c, CELL_EXIT_INPUT);
+    expect_err_has(&c, cases[i].msg);
+    expect_dir_is(&c, t->dir, "s.ini");
+    finish(&c);
+    cmd_free(&c);
+  }
+  /* a run being written: one writer */
+  cmd a, b;
+  cmd_init(&a);
+  cmd_init(&b);
+  cmd_args(&a, bin(), "run", "studies/default.ini", "-o", out, "--set",
+           "geometry.hoop_elements=120", "--set", "run.stages=compaction unloading", "--quiet",
+           (char *)NULL);
+  cmd_args(&b, bin(), "run", "--resume", out, (char *)NULL);
+  a.timeout = 60;
+  b.start_after = 1.0; /* the first run takes about 3 s alone */
+  cmd *both[2] = {&a, &b};
+  cmd_run_all(both, 2);
+  expect(&b, a.seconds > b.start_after + b.seconds,
+         "the first run (%.1f s) still running when the second ended", a.seconds);
+  expect_status(&b, CELL_EXIT_INPUT);
+  expect_err_has(&b, "is being written by another run");
+  expect_status(&a, CELL_EXIT_OK);
+  finish(&a);
+  finish(&b);
+  cmd_free(&a);
+  cmd_free(&b);
+}
+
 /* ---- interruption ----------------------------------------------------------------------- */
 
 /* A run long enough to be interrupted in its second stage: the first stage (compaction)
@@ -2039,7 +2214,11 @@ int main(void)
       T(test_reader_holds),
       T(test_from_bad_values),
       T(test_signal_in_setup),
+      T(test_resume),
+      T(test_resume_bad),
   };
+  /* CW_TEST_FILTER=test_resume*: only the tests of that name (cmocka's wildcards) */
+  if (getenv("CW_TEST_FILTER")) cmocka_set_test_filter(getenv("CW_TEST_FILTER"));
   int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 
   /* One test per bad scene (the list is read from the directory now). */
