@@ -40,7 +40,8 @@ case "$BIN" in /*) ;; *) BIN="$PWD/$BIN" ;; esac
 
 work=${REGRESS_KEEP:-}
 if [ -n "$work" ]; then mkdir -p "$work"; else work=$(mktemp -d /tmp/cellwork-regress-XXXXXX); fi
-trap '[ -n "${REGRESS_KEEP:-}" ] || rm -rf "$work"' EXIT INT TERM
+trap '[ -n "${REGRESS_KEEP:-}" ] || rm -rf "$work"' EXIT
+trap 'exit 130' INT TERM
 
 # ---- one case: run it and extract what is compared into $work/<case>/ ----------------------
 # (called as `regress.sh --one NAME` by the parallel driver below)
