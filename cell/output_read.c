@@ -462,6 +462,19 @@ static herr_t collect_set(hid_t loc, const char *name, const H5A_info_t *info, v
   return 0;
 }
 
+/* Root attribute name, one string, into buf[n]; "" when absent and not required. */
+static int root_str(const char *path, hid_t f, const char *name, int required, char *buf,
+                    size_t n)
+{
+  char *s = NULL;
+  buf[0] = '\0';
+  if (!required && H5Aexists(f, name) <= 0) return 0;
+  CW_CALL(cell_h5_read_str(path, f, name, &s));
+  snprintf(buf, n, "%s", s);
+  free(s);
+  return 0;
+}
+
 static int read_scene(const char *path, cell_scene *sc, char *version, size_t nv, char *from,
                       size_t nf, char *run_id, size_t nr)
 {
@@ -470,24 +483,9 @@ static int read_scene(const char *path, cell_scene *sc, char *version, size_t nv
   char *s = NULL;
   set_list l = {.file = path};
   TRY(cell_out_open(path, 0, &f));
-  TRY(cell_h5_read_str(path, f, "version", &s));
-  snprintf(version, nv, "%s", s);
-  free(s);
-  s = NULL;
-  run_id[0] = '\0';
-  if (H5Aexists(f, "run_id") > 0) {
-    TRY(cell_h5_read_str(path, f, "run_id", &s));
-    snprintf(run_id, nr, "%s", s);
-    free(s);
-    s = NULL;
-  }
-  from[0] = '\0';
-  if (H5Aexists(f, "restart_from") > 0) {
-    TRY(cell_h5_read_str(path, f, "restart_from", &s));
-    snprintf(from, nf, "%s", s);
-    free(s);
-    s = NULL;
-  }
+  TRY(root_str(path, f, "version", 1, version, nv));
+  TRY(root_str(path, f, "run_id", 0, run_id, nr));
+  TRY(root_str(path, f, "restart_from", 0, from, nf));
   TRY(cell_h5_open(path, f, "scene", 1, &g));
   hsize_t idx = 0;
   if (H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_set, &l) < 0)

@@ -580,9 +580,9 @@ static int setup_resume(run_ctx *c, cell_scene *sc, cell_stage_def *defs, int *n
   if (cell_out_lock(o->out, &c->lock)) return CELL_EXIT_INPUT;
   snprintf(c->sig.lock, sizeof c->sig.lock, "%s", c->lock.path);
   char version[64], from[64];
-  if (cell_output_read_scene(o->out, sc, version, sizeof version, from, sizeof from, c->run_id,
-                             sizeof c->run_id))
-    return CELL_EXIT_INPUT;
+  e = cell_output_read_scene(o->out, sc, version, sizeof version, from, sizeof from, c->run_id,
+                             sizeof c->run_id);
+  if (e) return e == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR; /* (out of memory: 1) */
   if (strcmp(version, CELLWORK_VERSION)) {
     fprintf(stderr, "cellwork: --resume %s: written by cellwork %s, this is %s: a run goes on "
             "only with the program that began it\n", o->out, version, CELLWORK_VERSION);

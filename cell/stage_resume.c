@@ -181,7 +181,7 @@ static int hand_over(cell_stepper *S)
   snprintf(r->reason, sizeof r->reason, "running: checkpoint after increment %d",
            (int)mark_value(k, "inc"));
   for (int c = 0; c < CELL_COUNT_N; c++) {
-    char nm[16];
+    char nm[24];
     snprintf(nm, sizeof nm, "count[%d]", c);
     r->counts[c] = (int)mark_value(k, nm);
   }

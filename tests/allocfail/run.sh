@@ -23,6 +23,7 @@ run="run $scene --set geometry.hoop_elements=12 --set compaction.rd=0.80 --set r
 bad=0
 check() { # name, then the command (with OUT for the output of a run)
   name=$1; shift
+  [ -n "${PREP:-}" ] && eval "$PREP"
   CW_ALLOC_COUNT=$dir/count "$af" "$@" >/dev/null 2>"$dir/err0"
   rc0=$?
   n=$(cat "$dir/count" 2>/dev/null || echo 0)
@@ -30,7 +31,8 @@ check() { # name, then the command (with OUT for the output of a run)
   fellback=0
   k=1
   while [ "$k" -le "$n" ]; do
-    rm -f "$dir/out.h5" "$dir/out.xdmf"
+    rm -f "$dir/out.h5" "$dir/out.xdmf" "$dir/out.h5.resume"
+    [ -n "${PREP:-}" ] && eval "$PREP"
     CW_FAIL_ALLOC=$k "$af" "$@" >/dev/null 2>"$dir/err"
     rc=$?
     ok=1
@@ -58,5 +60,19 @@ check "history" history "$dir/ref.h5" compaction
 check "profile" profile "$dir/ref.h5" compaction 3 --plane top
 check "report" report "$dir/ref.h5"
 check "uniformity" uniformity "$dir/ref.h5"
+# --resume of a killed run: SIGKILL as soon as its first checkpoint exists (a checkpoint
+# at every increment), and every attempt resumes a fresh copy of what the kill left
+"$bin" $run --set run.checkpoint_every=0 -o "$dir/ck.h5" &
+pid=$!
+while [ ! -e "$dir/ck.h5.resume" ] && kill -0 $pid 2>/dev/null; do sleep 0.01; done
+kill -9 $pid 2>/dev/null
+wait $pid 2>/dev/null
+if [ -e "$dir/ck.h5.resume" ]; then
+  PREP='cp "$dir/ck.h5" "$dir/out.h5"; cp "$dir/ck.h5.resume" "$dir/out.h5.resume"'
+  check "run --resume" run --resume "$dir/out.h5" --quiet
+  PREP=
+else
+  echo "allocfail: the run to resume ended before its first checkpoint"; bad=$((bad + 1))
+fi
 if [ $bad -ne 0 ]; then echo "allocfail: $bad unclean ends"; exit 1; fi
 echo "allocfail: every end clean"

@@ -9,8 +9,11 @@
  * shape (0 to 2000 values, rank 1 to 3), values NaN, Inf or huge, a stage renamed, the
  * file cut short.  Then every reader runs on it: info (text and JSON), history and
  * profile of every stage, uniformity, report, compare, and the restart readers
- * (checkpoint, stage record).  Each must succeed or refuse with an error: never a crash,
- * a sanitizer report, or a hang. */
+ * (checkpoint, stage record).  The same edits go to a checkpoint of the running
+ * compaction (OUT.resume, taken at its 5th clean point at start-up), which --resume reads
+ * and continues from: read, and a resumed stage run for one increment from what was
+ * read.  Each must succeed or refuse with an error: never a crash, a sanitizer report, or
+ * a hang. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -31,17 +34,20 @@
 const char *__lsan_default_suppressions(void);
 const char *__lsan_default_suppressions(void) { return "leak:libgmsh.so\n"; }
 
-/* the objects of the seed file: datasets and groups (attr = NULL) and attributes */
+/* the objects of the seed files: datasets and groups (attr = NULL) and attributes; file 0
+ * the output, 1 its checkpoint */
 typedef struct {
   char *obj, *attr;
+  int file;
 } target;
 
 static target *tg;
-static int ntg, cap;
-static char seed[64], work[64];
+static int ntg, cap, in_file;
+static char seed[64], work[64], seed_ck[80], work_ck[80], run_id[64];
 static cell_mesh *mesh;
-static unsigned char *seed_bytes;
-static size_t seed_n;
+static cell_scene scene_of_seed;
+static unsigned char *seed_bytes[2];
+static size_t seed_n[2];
 
 static void add(const char *obj, const char *attr)
 {
@@ -52,6 +58,7 @@ static void add(const char *obj, const char *attr)
   }
   tg[ntg].obj = strdup(obj);
   tg[ntg].attr = attr ? strdup(attr) : NULL;
+  tg[ntg].file = in_file;
   ntg++;
 }
 
@@ -78,10 +85,54 @@ static herr_t on_obj(hid_t root, const char *name, const H5O_info_t *oi, void *c
   return 0;
 }
 
+static void slurp(const char *path, int k)
+{
+  FILE *s = fopen(path, "rb");
+  if (!s) abort();
+  fseek(s, 0, SEEK_END);
+  seed_n[k] = (size_t)ftell(s);
+  rewind(s);
+  seed_bytes[k] = malloc(seed_n[k]);
+  if (!seed_bytes[k] || fread(seed_bytes[k], 1, seed_n[k], s) != seed_n[k]) abort();
+  fclose(s);
+}
+
+static void list_objects(const char *path, int k)
+{
+  hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) abort();
+  in_file = k;
+  H5Ovisit(f, H5_INDEX_NAME, H5_ITER_NATIVE, on_obj, NULL);
+  H5Fclose(f);
+}
+
+/* the checkpoint of the seed's compaction at its 5th clean point (of about 15) */
+static int ck_seen;
+static int ck_due(void *ctx) { return (void)ctx, ++ck_seen == 5; }
+static int ck_write(void *ctx, const cell_stage_record *r, const cell_resume *rs)
+{
+  (void)ctx;
+  return cell_output_write_checkpoint(seed, run_id, mesh, r, rs, 0);
+}
+
+static void cleanup(void)
+{
+  const char *files[] = {seed, work, seed_ck, work_ck};
+  for (int i = 0; i < 4; i++) {
+    char x[96];
+    remove(files[i]);
+    snprintf(x, sizeof x, "%.*s.xdmf", (int)strlen(files[i]) - 3, files[i]);
+    if (i < 2) remove(x);
+  }
+}
+
 static int init(void)
 {
   snprintf(seed, sizeof seed, "/tmp/cw_fuzz_seed_%ld.h5", (long)getpid());
   snprintf(work, sizeof work, "/tmp/cw_fuzz_work_%ld.h5", (long)getpid());
+  snprintf(seed_ck, sizeof seed_ck, "%s.resume", seed);
+  snprintf(work_ck, sizeof work_ck, "%s.resume", work);
+  atexit(cleanup);
   char *sets[] = {"geometry.hoop_elements=24", "compaction.rd=0.80"};
   const char *scene = getenv("CW_FUZZ_SCENE") ? getenv("CW_FUZZ_SCENE") : "studies/default.ini";
   cell_run_opts o = {.scene_path = scene, .nsets = 2, .sets = sets, .out = seed, .quiet = 1};
@@ -89,20 +140,26 @@ static int init(void)
     fprintf(stderr, "fuzz_output: the seed run of %s failed (run from the project root)\n", scene);
     abort();
   }
-  cell_scene sc;
-  if (cell_scene_load(&sc, scene, 2, sets) || cell_mesh_create(&sc, &mesh)) abort();
-  hid_t f = H5Fopen(seed, H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) abort();
-  H5Ovisit(f, H5_INDEX_NAME, H5_ITER_NATIVE, on_obj, NULL);
-  H5Fclose(f);
-  FILE *s = fopen(seed, "rb");
-  if (!s) abort();
-  fseek(s, 0, SEEK_END);
-  seed_n = (size_t)ftell(s);
-  rewind(s);
-  seed_bytes = malloc(seed_n);
-  if (!seed_bytes || fread(seed_bytes, 1, seed_n, s) != seed_n) abort();
-  fclose(s);
+  cell_scene *sc = &scene_of_seed;
+  char version[64], from[64];
+  if (cell_scene_load(sc, scene, 2, sets) || cell_mesh_create(sc, &mesh) ||
+      cell_output_read_scene(seed, sc, version, sizeof version, from, sizeof from, run_id,
+                             sizeof run_id))
+    abort();
+  cell_model *md;
+  cell_stage_def d;
+  cell_stage_record r;
+  if (cell_model_create(sc, mesh, &md) || cell_stage_define(sc, CELL_STAGE_COMPACTION, &d) ||
+      cell_record_init(&r, CELL_STAGE_COMPACTION, mesh->n_arc))
+    abort();
+  const cell_stage_hooks hk = {.checkpoint_due = ck_due, .checkpoint = ck_write};
+  if (cell_stage_run(md, &d, &hk, &r) || access(seed_ck, R_OK)) abort();
+  cell_record_free(&r);
+  cell_model_destroy(&md);
+  list_objects(seed, 0);
+  list_objects(seed_ck, 1);
+  slurp(seed, 0);
+  slurp(seed_ck, 1);
   return 0;
 }
 
@@ -176,16 +233,20 @@ static void replace(hid_t f, const target *t, reader *r)
   H5Sclose(sp);
 }
 
-static size_t edit(const uint8_t *data, size_t n)
+static void edit(const uint8_t *data, size_t n)
 {
   reader r = {data, n, 0};
-  FILE *w = fopen(work, "wb");
-  if (!w || fwrite(seed_bytes, 1, seed_n, w) != seed_n || fclose(w)) abort();
-  hid_t f = H5Fopen(work, H5F_ACC_RDWR, H5P_DEFAULT);
-  if (f < 0) abort();
-  size_t cut = 0;
+  const char *path[2] = {work, work_ck};
+  hid_t fs[2];
+  for (int k = 0; k < 2; k++) {
+    FILE *w = fopen(path[k], "wb");
+    if (!w || fwrite(seed_bytes[k], 1, seed_n[k], w) != seed_n[k] || fclose(w)) abort();
+    if ((fs[k] = H5Fopen(path[k], H5F_ACC_RDWR, H5P_DEFAULT)) < 0) abort();
+  }
+  size_t cut[2] = {0, 0};
   for (unsigned nop = 1 + u8(&r) % 6; nop-- && r.i < r.n;) {
     const target *t = &tg[u16(&r) % (unsigned)ntg];
+    const hid_t f = fs[t->file];
     switch (u8(&r) % 5) {
     case 0: /* delete */
       if (t->attr) {
@@ -205,12 +266,13 @@ static size_t edit(const uint8_t *data, size_t n)
         H5Lmove(f, t->obj, f, names[u8(&r) % 6], H5P_DEFAULT, H5P_DEFAULT);
       }
       break;
-    default: cut = 1 + (size_t)(u16(&r) | u16(&r) << 16) % seed_n; break;
+    default: cut[t->file] = 1 + (size_t)(u16(&r) | u16(&r) << 16) % seed_n[t->file]; break;
     }
   }
-  H5Fclose(f);
-  if (cut && truncate(work, (off_t)cut) != 0) abort();
-  return cut;
+  for (int k = 0; k < 2; k++) {
+    H5Fclose(fs[k]);
+    if (cut[k] && truncate(path[k], (off_t)cut[k]) != 0) abort();
+  }
 }
 
 /* the seed run takes seconds under the sanitizers: before the per-input timeout starts */
@@ -245,5 +307,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t n)
   char *cargs[] = {work};
   cell_cmd_compare(1, cargs, out);
   fclose(out);
+  /* --resume's reader, and the stage continued for one increment from what it read */
+  cell_stage_record rec;
+  cell_resume rs;
+  if (cell_output_read_resume(work, run_id, "compaction", mesh, &rec, &rs) == 0) {
+    cell_model *md;
+    cell_stage_def d;
+    if (cell_model_create(&scene_of_seed, mesh, &md) ||
+        cell_stage_define(&scene_of_seed, CELL_STAGE_COMPACTION, &d))
+      abort();
+    const int inc = rec.nrow > 0 ? (int)rec.rows[(size_t)(rec.nrow - 1) * CELL_H_NCOL] : 0;
+    if (inc >= 0 && inc < 1000) d.step_opts.max_increments = inc + 1;
+    const cell_stage_hooks none = {0};
+    cell_stage_resume(md, &d, &none, &rec, &rs);
+    cell_model_destroy(&md);
+    cell_record_free(&rec);
+    cell_resume_free(&rs);
+  }
   return 0;
 }
