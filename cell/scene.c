@@ -211,10 +211,12 @@ static const scene_key keys[NKEY] = {
               .cap = MAT_MAX_INIT,
               .doc = "initiation strain eps0 at triaxiality eta, linear between, constant "
                      "beyond (the project's choice: the thesis Table 4.1 is lost)"},
-  [K_LENGTH] = {KE("damage", "length"), .def = "sqrt_area", .nnames = 2,
+  [K_LENGTH] = {KE("damage", "length"), .def = "thickness", .nnames = 2,
                 .names = {"sqrt_area", "thickness"}, .values = {0, 1}, AT(length_thickness),
-                .doc = "characteristic length L of an element: sqrt(area), or the layer "
-                       "thickness"},
+                .doc = "characteristic length L of a layer element: the layer thickness (the "
+                       "crack runs along the one-element layer, so only L = t dissipates G per "
+                       "unit crack area on every mesh: SPEC section 4), or sqrt(area), the "
+                       "ABAQUS-compatible option (G sqrt(t/w): it grows with N)"},
   [K_SCOPE] = {KE("damage", "scope"), .def = "element", .nnames = 2,
                .names = {"element", "point"}, .values = {0, 1}, AT(damage_point),
                .doc = "one damage state per layer element, driven by its mean plastic strain "

@@ -274,8 +274,8 @@ static void test_default_life(void **state)
   (void)state;
   cell_scene s;
   scene_of(&s, 0.0006, 200);
-  const int at[] = {0, 30};
-  int n = life(&s, at, 2, 37);
+  const int at[] = {0, 5, 30};
+  int n = life(&s, at, 3, 37);
   assert_true(n >= 12);
 }
 

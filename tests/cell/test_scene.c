@@ -268,7 +268,7 @@ static void test_defaults(void **state)
   EXPECT_D(init_eps0[0], 10);
   EXPECT_D(init_eps0[1], 0.1);
   EXPECT_D(init_eps0[2], 0.01);
-  EXPECT_I(length_thickness, 0);
+  EXPECT_I(length_thickness, 1);
   EXPECT_D(dmax, 0.99);
   EXPECT_D(viscosity, 0);
   EXPECT_D(tol_force, 1e-8);
