@@ -78,6 +78,16 @@ $(LIBCELL): $(call obj,$(CELL_SRC))
 	@mkdir -p $(dir $@)
 	rm -f $@ && $(AR) rcs $@ $^
 
+# the commit of the build (cell/commit.c): commit.h is rewritten only when it changes
+COMMIT := $(shell git describe --always --dirty --abbrev=12 2>/dev/null || echo unknown)
+$(BUILD)/commit.h: FORCE
+	@mkdir -p $(dir $@)
+	@echo '#define CELLWORK_COMMIT "$(COMMIT)"' > $@.tmp
+	@cmp -s $@.tmp $@ && rm -f $@.tmp || mv $@.tmp $@
+$(BUILD)/cell/commit.o: $(BUILD)/commit.h
+$(BUILD)/cell/commit.o: MOD_INC := $(INC_CELL) -I$(BUILD)
+FORCE:
+
 $(BIN): $(BUILD)/cell/main.o $(EXTRA_OBJ) $(LIBCELL) $(LIBBC) $(LIBMAT)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $(LDWRAP) $^ $(LDLIBS_ALL) -o $@

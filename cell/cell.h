@@ -15,6 +15,9 @@
 
 #define CELLWORK_VERSION "0.1.0"
 
+/* The source commit of the build (`git describe --always --dirty`; cell/commit.c). */
+const char *cell_commit(void);
+
 /* Exit statuses of bin/cellwork. */
 enum {
   CELL_EXIT_OK = 0,

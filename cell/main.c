@@ -201,7 +201,7 @@ int main(int argc, char **argv)
     return 0;
   }
   if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
-    printf("cellwork %s\n", CELLWORK_VERSION);
+    printf("cellwork %s (commit %s)\n", CELLWORK_VERSION, cell_commit());
     return 0;
   }
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {

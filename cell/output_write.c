@@ -92,6 +92,7 @@ static int output_create(const char *path, const cell_scene *s, const cell_mesh 
   if (gmtime_r(&now, &tmv)) strftime(created, sizeof(created), "%Y-%m-%dT%H:%M:%SZ", &tmv);
   TRY(cell_h5_attr_str(path, f, "program", "cellwork"));
   TRY(cell_h5_attr_str(path, f, "version", version ? version : "unknown"));
+  TRY(cell_h5_attr_str(path, f, "commit", cell_commit()));
   TRY(cell_h5_attr_int(path, f, "format_version", CELL_OUT_FORMAT_VERSION));
   TRY(cell_h5_attr_str(path, f, "scene_path", s->path));
   TRY(cell_h5_attr_str(path, f, "kind", s->kind == CW_AXISYMMETRIC ? "axisymmetric" : "plane_strain"));

@@ -2001,8 +2001,9 @@ static void test_version(void **state)
   cmd_args(&c, bin(), "version", (char *)NULL);
   cmd_run(&c);
   expect_status(&c, CELL_EXIT_OK);
-  expect(&c, !strcmp(out_of(&c), "cellwork " CELLWORK_VERSION "\n"),
-         "stdout \"cellwork " CELLWORK_VERSION "\\n\"");
+  char want[128];
+  snprintf(want, sizeof want, "cellwork %s (commit %s)\n", CELLWORK_VERSION, cell_commit());
+  expect(&c, !strcmp(out_of(&c), want), "stdout \"cellwork VERSION (commit COMMIT)\\n\"");
   expect(&c, err_of(&c)[0] == '\0', "nothing on stderr");
   finish(&c);
   cmd_free(&c);
