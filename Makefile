@@ -4,6 +4,9 @@
 #   make test       set up, build, run the test suite
 #   make bench      speed against error (not part of the tests)
 #   make asan       the test suite under -fsanitize=address,undefined
+#   make studies    the studies (studies/cases.txt) on Snakemake: STUDY=..., SCALE=full|smoke
+#   make report     out/studies/REPORT.md and its figures from the studies' HDF5 files
+#   make test-cluster  a smoke study on a one-node Slurm cluster brought up here (root)
 #   make regress    the golden cases (tests/golden/cases.txt) compared exactly: the guard of
 #                   every change meant to keep results (about 3 minutes on 2 cores)
 #   make deps       install missing Debian packages (as root) or print the apt-get line
@@ -56,7 +59,7 @@ TESTS      := $(TESTS_MAT) $(TESTS_BC) $(TESTS_CELL)
 
 BIN ?= bin/cellwork
 
-.PHONY: all run test check bench asan deps plots clean studies study-report regress regress-update fuzz allocfail
+.PHONY: all run test check bench asan deps plots clean studies report test-cluster regress regress-update fuzz allocfail
 all: $(BIN)
 
 # the include path of each module (tests take their module's)
@@ -101,7 +104,8 @@ $(TESTS_CELL): $(BUILD)/tests/%: $(BUILD)/tests/%.o $(LIBCELL) $(LIBBC) $(LIBMAT
 
 # ---- set-up: Debian packages -------------------------------------------------------
 DEB_PKGS := libsuitesparse-dev libgsl-dev libgmsh-dev libhdf5-dev hdf5-tools libinih-dev \
-            libcmocka-dev python3-matplotlib python3-h5py pkg-config libopenblas0-serial
+            libcmocka-dev python3-matplotlib python3-h5py pkg-config libopenblas0-serial \
+            snakemake
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
@@ -123,6 +127,7 @@ run: deps
 	@mkdir -p $(dir $(OUT))
 	$(BIN) run studies/default.ini -o $(OUT)
 	$(MAKE) plots OUT=$(OUT)
+	@$(PYTHON) plots/summary.py $(OUT)
 
 plots:
 	$(PYTHON) plots/plot_all.py $(OUT)
@@ -134,6 +139,7 @@ test: deps
 
 check: $(BIN) $(TESTS)
 	@CELLWORK_BIN=$(BIN) sh tests/run.sh $(TESTS)
+	@sh tests/studies_smoke.sh $(BIN)
 
 asan:
 	$(MAKE) BUILD=build-asan BIN=build-asan/cellwork OPT=-O1 \
@@ -181,19 +187,37 @@ bench: deps
 	$(MAKE) $(BIN)
 	$(BIN) bench $(if $(BENCH),--only $(BENCH))
 
-# ---- studies: the case list studies/cases.txt, one output file per case ------------------
-# make -j2 studies [STUDY=cohesion|density]; make study-report [STUDY=...]
+# ---- studies: Snakemake runs the case list studies/cases.txt (studies/Snakefile) ---------------
+#   make studies [STUDY=mesh|cohesion|density|validation|speed] [SCALE=full|smoke] [CORES=n]
+#   make report [SCALE=...]     out/studies/REPORT.md and its figures, from the HDF5 files
+# Outputs go to out/studies/SCALE/NAME.h5.  A rerun runs only the cases without a result
+# (missing, failed, killed); a killed case goes on from its checkpoint.  A case that fails
+# is reported (make studies exits non-zero, the report lists it) and the others go on.
 STUDY_OUT ?= out/studies
-ifneq ($(filter studies study-report,$(MAKECMDGOALS)),)
-$(STUDY_OUT)/rules.mk: studies/cases.txt studies/rules.awk
-	@mkdir -p $(STUDY_OUT)
-	awk -v out=$(STUDY_OUT) -f studies/rules.awk studies/cases.txt > $@
--include $(STUDY_OUT)/rules.mk
-endif
-STUDY_FILES = $(if $(STUDY),$(STUDY_$(STUDY)),$(STUDY_ALL))
-studies: $(STUDY_FILES)
-study-report: $(BIN)
-	@$(BIN) report $(wildcard $(STUDY_FILES))
+STUDY     ?= all
+SCALE     ?= full
+CORES     ?= all
+SNAKEMAKE ?= snakemake
+SNAKE_ARGS = -s studies/Snakefile --keep-going --rerun-incomplete \
+             --rerun-triggers mtime params input \
+             --config scale=$(SCALE) study=$(STUDY) out=$(STUDY_OUT) bin=$(BIN)
+studies: deps
+	$(MAKE) $(BIN)
+	@mkdir -p $(STUDY_OUT) && echo $(SCALE) > $(STUDY_OUT)/last-scale
+	$(SNAKEMAKE) $(SNAKE_ARGS) --cores $(CORES)
+
+# the scale of the last `make studies` unless SCALE is given
+report:
+	$(PYTHON) studies/report.py --out $(STUDY_OUT) \
+	  $(if $(filter command line environment,$(origin SCALE)),--scale $(SCALE))
+
+# a one-node Slurm cluster on this machine (root: munge, slurmctld, slurmd) runs a smoke
+# study through Snakemake's Slurm executor; not part of `make test` (tests/cluster/run.sh)
+CLUSTER_PKGS := slurm-wlm munge
+test-cluster:
+	$(MAKE) deps DEB_PKGS="$(DEB_PKGS) $(CLUSTER_PKGS)"
+	$(MAKE) $(BIN)
+	sh tests/cluster/run.sh $(BIN)
 
 clean:
 	rm -rf build build-asan build-fuzz build-af bin
