@@ -666,18 +666,41 @@ class Report:
                     aH = (3 * P * R / (4 * Es)) ** (1 / 3)
                 else:
                     aH = math.sqrt(4 * P * R / (math.pi * Es))
+                # at the given indentation (axisymmetric): Hertz's a = sqrt(R delta), delta
+                # the top plane's travel (the sphere's approach to the plane; plane strain has
+                # no indentation without a length scale, so none there)
+                delta = h["Ly"][0] - h["Ly"][-1] if "Ly" in h.dtype.names else float("nan")
+                ad = pct(a / math.sqrt(R * delta) - 1) if axi and delta > 0 else "--"
                 rows.append([c.name, c.key("geometry.kind"), c.N, t_name(c),
                              fmt(a / (math.pi / 2 / c.N), 3),
                              fmt(c.num("geometry.layer_thickness") / a, 3), fmt(P), fmt(aH),
-                             pct(a / aH - 1)])
+                             pct(a / aH - 1), ad])
             self.p("The FE contact radius a (landed at 0.05 R) against Hertz's at the FE load "
                    "(axisymmetric a_H^3 = 3PR/(4E*), plane strain a_H^2 = 4P'R/(pi E*) with "
                    "P' = 2 Fy, the full width); a/w is the contact radius in layer-element widths "
                    "w = (pi/2)R/N, t/a the layer thickness over it (t = w: square layer "
                    "elements). The particle is elastic, so the layer is only a band of the mesh: "
                    "one element through its thickness.\n")
+            fits = []
+            for kind in ("axisymmetric", "plane_strain"):
+                g = [r for r in rows if r[1] == kind]
+                if not g:
+                    continue
+                nmax = max(r[2] for r in g)
+                pts = [(float(r[5]), float(r[8].split()[0]) / 100) for r in g if r[2] == nmax]
+                if len(pts) >= 3:
+                    x, y = np.array(pts).T
+                    slope, icpt = np.polyfit(x, y, 1)
+                    fits.append(f"{kind.replace('_', ' ')}, N = {nmax}: a/a_H - 1 = "
+                                f"{100 * icpt:+.2f} % {100 * slope:+.2f} % x t/a over t/a = "
+                                f"{x.min():.3g} ... {x.max():.3g} ({len(pts)} layer thicknesses)")
+            if fits:
+                self.p("Least-squares line of the error against t/a on the finest mesh: "
+                       + "; ".join(fits) + ".\n")
+            self.p("The last column compares at the given indentation instead: a against "
+                   "sqrt(R delta), delta the top plane's travel (axisymmetric only).\n")
             self.p(md_table(["case", "kind", "N", "t", "a / w", "t / a", "P", "a_H",
-                             "a / a_H - 1"], rows))
+                             "a / a_H - 1", "a / sqrt(R delta) - 1"], rows))
 
     # ---- speed against error -----------------------------------------------------------
     def speed(self):
