@@ -5,7 +5,8 @@
 #   - the interrupt ends Snakemake and every cellwork it started (nothing left running);
 #   - the restart runs exactly the cases that had no result, and leaves the files of the
 #     finished ones untouched (same bytes, same modification time);
-#   - every case ends with a result (its marker says exit 0) and a file the report reads;
+#   - every case ends with a result (its marker says exit 0) and a file the report reads,
+#     and no case's log holds a sanitizer report (make asan);
 #   - the report has every section, every figure it names exists as a PNG, its CSV tables
 #     exist, and no NaN or Inf is printed anywhere in it.
 # Prints one line "studies smoke: ok ..." or the failures, and exits 0 only if all hold.
@@ -96,6 +97,10 @@ while read -r n; do
   [ "$(cat "$out/smoke/$n.done" 2>/dev/null)" = "exit 0" ] ||
     fail "case $n: marker '$(cat "$out/smoke/$n.done" 2>/dev/null)', log: $(tail -1 "$out/smoke/$n.log" 2>/dev/null)"
 done < "$work/all"
+
+# a sanitizer build (make asan) reports in the cases' logs: UBSan goes on after a report
+san=$(grep -l "runtime error:\|Sanitizer" "$out"/smoke/*.log 2>/dev/null | head -3)
+[ -z "$san" ] || fail "sanitizer reports in $san"
 
 # ---- 3. the report ---------------------------------------------------------------------------
 "$PY" "$root/studies/report.py" --scale smoke --out "$out" > "$work/report.log" 2>&1 ||
