@@ -337,7 +337,8 @@ class Report:
                                 "" if duct is None else duct, c.total("t_wall")])
         self.p("SN and ST are the peaks of the probes (forces per unit thickness over R sigma_y). "
                "The drop's ductility is the probe-normal travel from the peak to half the peak "
-               "over the travel to the peak (-- : it never fell to half within the probe).\n")
+               "over the travel to the peak (negative: a snap-back, the travel went back; -- : "
+               "the force never fell to half within the probe).\n")
         self.p(md_table(["cohesion", "t", "N", "DOFs", "SN", "ST", "ST/SN", "drop ductility",
                          "wall s (with its compaction)"], rows))
         write_csv(os.path.join(self.dir, "mesh.csv"),
@@ -390,7 +391,11 @@ class Report:
         t30 = "0.0333333333333333"
         g = sorted(groups.get(("G = 0.0006 (sqrt_area)", t30), []), key=lambda c: c.N)
         gt = sorted(groups.get(("G = 0.0006", t30), []), key=lambda c: c.N)
-        if len(g) >= 2:
+        if len(g) >= 2 and g[-1].N < 1080 and self.scale == "full":
+            self.verdict("Mesh: with t = R/30, 120 and 360 layer elements give a brittle drop "
+                         "after the peak, 1080 a quasi-ductile one (sqrt_area, as the thesis)",
+                         None, f"the finest complete mesh is N = {g[-1].N}", "needs N = 1080")
+        elif len(g) >= 2:
             du = [(c.N, post_peak(c.hist("probe-normal"), "Fy", "Ly")[2]) for c in g]
             txt = ", ".join(f"N = {n}: {fmt(d, 3)}" for n, d in du)
             dut = [(c.N, post_peak(c.hist("probe-normal"), "Fy", "Ly")[2]) for c in gt]
@@ -445,10 +450,11 @@ class Report:
         self.unloading_verdicts()
 
     def unloading_verdicts(self):
-        ns = sorted({c.N for c in self.ok("cohesion")})
-        if not ns:
+        lives = [c for c in self.ok("cohesion") if "life-" in c.name]
+        if not lives:
             return
-        n = ns[-1]
+        # the mesh with the most complete cohesion levels (the finer one on a tie)
+        n = max({c.N for c in lives}, key=lambda m: (sum(c.N == m for c in lives), m))
         full = self.by.get(f"life-full-rd0.979-n{n}")
         cl = self.by.get(f"life-cohesionless-rd0.979-n{n}")
         if full and cl and full.ok and cl.ok:
@@ -493,14 +499,25 @@ class Report:
                          f"N = {n}, dLy/dLx over the ejection stage: {txt}. With the "
                          f"springback of unloading in dLy (end of compaction to ejected): {txt2}",
                          "dLy/dLx over the ejection between 2 and 4")
-        rc = self.by.get(f"life-full-rd0.979-n{n}")
-        if rc and rc.ok:
-            dx = rc.r("Rx") / rc.r("Rx_compacted") - 1
-            dy = rc.r("Ry") / rc.r("Ry_compacted") - 1
+        parts, judged = [], None
+        for lev in ("g0.0006", "g0.0001", "full"):
+            rc = self.by.get(f"life-{lev}-rd0.979-n{n}")
+            if not (rc and rc.ok):
+                continue
+            dx = rc.r("Rx_unloaded") / rc.r("Rx_compacted") - 1
+            dy = rc.r("Ry_unloaded") / rc.r("Ry_compacted") - 1
+            ex = rc.r("Rx") / rc.r("Rx_compacted") - 1
+            ey = rc.r("Ry") / rc.r("Ry_compacted") - 1
+            parts.append(f"{cohesion_name(rc)}: compacted to unloaded Rx {pct(dx)}, Ry {pct(dy)}; "
+                         f"to ejected Rx {pct(ex)}, Ry {pct(ey)}")
+            if judged is None and lev != "full":
+                judged = bool(dx < -0.05 and abs(dy) < abs(dx) / 2)
+        if parts:
             self.verdict("After unloading, Rx drops markedly while Ry stays: the top contact is "
-                         "damaged more", bool(dx < -0.05 and abs(dy) < abs(dx) / 2),
-                         f"N = {n}, full cohesion, compacted to ejected: Rx {pct(dx)}, Ry {pct(dy)}",
-                         "Rx falls by more than 5 % and Ry changes by less than half as much")
+                         "damaged more", judged, f"N = {n}, RD 0.979: " + "; ".join(parts),
+                         "with a damaging layer (G = 0.0006, else 0.0001), from compacted to "
+                         "unloaded Rx falls by more than 5 % and Ry changes by less than half "
+                         "as much")
 
     # ---- density (Figs. 4.15-4.17) ----------------------------------------------------
     def density(self):
