@@ -59,7 +59,7 @@ TESTS      := $(TESTS_MAT) $(TESTS_BC) $(TESTS_CELL)
 
 BIN ?= bin/cellwork
 
-.PHONY: all run test check bench asan deps plots clean studies report test-cluster regress regress-update fuzz allocfail
+.PHONY: all run test check bench asan deps plots clean studies report snapshot test-cluster regress regress-update fuzz allocfail
 all: $(BIN)
 
 # the include path of each module (tests take their module's)
@@ -210,6 +210,13 @@ studies: deps
 report:
 	$(PYTHON) studies/report.py --out $(STUDY_OUT) \
 	  $(if $(filter command line environment,$(origin SCALE)),--scale $(SCALE))
+
+# the committed snapshot of the full studies' report: studies/results/ (REPORT.md, figures,
+# tables), from the files in $(STUDY_OUT)/full
+snapshot:
+	$(PYTHON) studies/report.py --out $(STUDY_OUT) --scale full
+	@mkdir -p studies/results && rm -f studies/results/report-*.png studies/results/*.csv
+	cp $(STUDY_OUT)/REPORT.md $(STUDY_OUT)/report-*.png $(STUDY_OUT)/*.csv studies/results/
 
 # a one-node Slurm cluster on this machine (root: munge, slurmctld, slurmd) runs a smoke
 # study through Snakemake's Slurm executor; not part of `make test` (tests/cluster/run.sh)

@@ -819,8 +819,8 @@ class Report:
     def write(self):
         now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         head = [f"# cellwork studies: report (scale `{self.scale}`)", "",
-                f"Written {now} by `studies/report.py` from the HDF5 files in "
-                f"`{os.path.join(self.dir, self.scale)}/` alone."]
+                f"Written {now} by `studies/report.py` (commit `{source_commit()}`) from the "
+                f"HDF5 files in `{os.path.join(self.dir, self.scale)}/` alone."]
         self.summary()
         self.mesh()
         self.cohesion()
@@ -835,6 +835,19 @@ class Report:
             f.write(text)
         os.replace(path + ".part", path)
         return path
+
+
+def source_commit():
+    """The commit of the report's own source tree (git describe --always --dirty), or
+    "unknown" outside git."""
+    import subprocess
+    try:
+        r = subprocess.run(["git", "-C", os.path.dirname(os.path.abspath(__file__)), "describe",
+                            "--always", "--dirty", "--abbrev=12"], capture_output=True,
+                           text=True, timeout=10)
+        return r.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
 
 
 def legend(ax, **kw):
