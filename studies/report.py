@@ -723,24 +723,30 @@ class Report:
     def speed(self):
         self.h("## Speed against error")
         series = []
-        cmp = sorted(self.ok("speed", lambda c: c.name.startswith("spd-cmp-")),
-                     key=lambda c: (c.num("solver.target_iterations", 12) * -1, c.N))
-        ref = max((c for c in cmp), key=lambda c: (c.N, -c.num("solver.target_iterations", 12)),
-                  default=None)
+        cmp = self.ok("speed", lambda c: c.name.startswith("spd-cmp-"))
         rows = []
-        if ref:
+        # two series: the mesh at the default step control (against the finest mesh), and
+        # the step control on one mesh (against its smallest steps)
+        by_mesh = sorted([c for c in cmp if "solver.target_iterations" not in c.sets], key=lambda c: c.N)
+        n0 = by_mesh[1].N if len(by_mesh) > 1 else None
+        by_step = sorted([c for c in cmp if c.N == n0],
+                         key=lambda c: -c.num("solver.target_iterations", 12))
+        for label, g in (("by mesh", by_mesh), (f"by step control, N = {n0}", by_step)):
+            if len(g) < 2:
+                continue
+            ref = g[-1]
             fy_ref = ref.hist("compaction")["Fy"][-1]
             pts = []
-            for c in cmp:
+            for c in g:
                 fy = c.hist("compaction")["Fy"][-1]
                 e = abs(fy / fy_ref - 1)
                 ti = int(c.num("solver.target_iterations", 12))
-                rows.append(["compaction Fy at RD 0.90", c.name, c.N, c.dofs, ti,
+                rows.append([f"compaction Fy at RD 0.90, {label}", c.name, c.N, c.dofs, ti,
                              int(c.total("increments")), int(c.total("iterations")),
                              f"{c.total('t_wall'):.2f}", fmt(fy, 6), fmt(e, 3) if c is not ref else "ref"])
                 if c is not ref:
                     pts.append((c.total("t_wall"), c.dofs, e, f"N = {c.N}, target {ti}"))
-            series.append(("compaction force (ref: " + ref.name + ")", pts))
+            series.append((f"compaction force {label} (ref: {ref.name})", pts))
         for coh in ("full", "G = 0.0006"):
             g = sorted(self.ok("mesh", lambda c: cohesion_name(c) == coh and "probe-normal" in c.stages
                                and c.key("geometry.layer_thickness") == "0.0333333333333333"),
@@ -771,11 +777,29 @@ class Report:
                     if c is not g[-1]:
                         pts.append((c.total("t_wall"), c.dofs, e, f"N = {c.N}"))
                 series.append((f"validation P0, {kind}", pts))
+        # the elastic contact against the analytic solution (Hertz), square layer elements
+        for kind in ("axisymmetric", "plane_strain"):
+            g = sorted(self.ok("validation", lambda c: c.name.startswith("hz-") and c.name.endswith("-tw")
+                               and c.key("geometry.kind") == kind), key=lambda c: c.N)
+            pts = []
+            for c in g:
+                h = c.hist("compaction")
+                axi = kind == "axisymmetric"
+                P = h["Fy"][-1] * (1 if axi else 2)
+                Es = c.num("material.E", 100) / (1 - c.num("material.nu", 0.3) ** 2)
+                aH = (3 * P * c.radius / (4 * Es)) ** (1 / 3) if axi else math.sqrt(4 * P * c.radius / (math.pi * Es))
+                e = abs(h["a_top"][-1] / aH - 1)
+                rows.append([f"Hertz a at a = 0.05 R, {kind}, t = w", c.name, c.N, c.dofs, "",
+                             int(c.total("increments")), int(c.total("iterations")),
+                             f"{c.total('t_wall'):.2f}", fmt(h["a_top"][-1], 6), fmt(e, 3) + " (Hertz)"])
+                pts.append((c.total("t_wall"), c.dofs, e, f"N = {c.N}"))
+            if pts:
+                series.append((f"Hertz contact radius, {kind}", pts))
         if not rows:
             self.p("No complete case of the speed study.")
             return
         self.p("The error of each run against the finest (or most step-converged) run of its "
-               "series, against its wall time (the machine's seconds, noisy when shared) and "
+               "series, or against Hertz for the elastic contact, against its wall time (the machine's seconds, noisy when shared) and "
                "its degrees of freedom. The mesh-study times include the compaction the case "
                "restarts from.\n")
         head = ["quantity", "case", "N", "DOFs", "target iterations", "increments",
