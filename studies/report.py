@@ -114,7 +114,11 @@ class Case:
             self.validation = read_validation(f)
         done = open(self.done).read().strip() if os.path.exists(self.done) else ""
         stopped = [n for n, s in self.stages.items() if s["status"] != "converged"]
-        if stopped:
+        if stopped and self.stages[stopped[0]]["end"] == "interrupted" and done != "exit 3":
+            n = stopped[0]
+            self.status = "incomplete"
+            self.why = f"{n} interrupted by a signal (a rerun resumes it): {self.stages[n]['reason']}"
+        elif stopped:
             n = stopped[0]
             self.status, self.why = "failed", f"{n} stopped: {self.stages[n]['reason']}"
         elif done == "exit 0":
