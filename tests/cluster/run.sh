@@ -37,10 +37,10 @@ teardown() {
     [ -f "$d/$p.pid" ] && kill "$(cat "$d/$p.pid")" 2>/dev/null
   done
   i=0
-  while pgrep -f "$d" >/dev/null 2>&1 && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
-  pkill -9 -f "$d" 2>/dev/null
-  if pgrep -af "$d" >/dev/null 2>&1; then
-    echo "FAIL test-cluster: left running after the tear-down: $(pgrep -af "$d" | head -3)"
+  while pgrep -f "$d/" >/dev/null 2>&1 && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
+  pkill -9 -f "$d/" 2>/dev/null   # "$d/": not a parent shell that names $d in a variable
+  if pgrep -af "$d/" >/dev/null 2>&1; then
+    echo "FAIL test-cluster: left running after the tear-down: $(pgrep -af "$d/" | head -3)"
     return 1
   fi
   return 0
