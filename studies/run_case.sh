@@ -17,6 +17,12 @@ bin=$1 out=$2 name=$3 after=$4 compare=$5
 shift 5
 h5=$out/$name.h5
 mkdir -p "$out" || exit 1
+# never touch an output another run is writing (cellwork holds flock on OUT.h5.lock): a
+# second workflow on the same directory, say
+if [ -f "$h5.lock" ] && ! flock -n "$h5.lock" true; then
+  echo "run_case: $name: $h5 is being written by another run"; exit 1
+fi
+
 rm -f "$out/$name.done"
 
 from=""
