@@ -30,6 +30,9 @@ import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cases as cases_list  # noqa: E402  (studies/cases.py: the case list's parser)
+
 plt.rcParams.update({"font.size": 9, "legend.fontsize": 7.5, "legend.frameon": False,
                      "axes.grid": True, "grid.alpha": 0.25, "savefig.dpi": 130,
                      "lines.linewidth": 1.3})
@@ -55,22 +58,9 @@ def t_name(c):
 # ---- the cases and their files ----------------------------------------------------------
 
 def read_cases(path, scale):
-    cases = []
-    with open(path) as f:
-        for line in f:
-            w = line.split()
-            if not w or w[0].startswith("#") or w[0] != scale:
-                continue
-            compare = w[-1] == "+compare"
-            args = w[4:-1] if compare else w[4:]
-            sets = {}
-            for i, a in enumerate(args):
-                if a == "--set" and i + 1 < len(args) and "=" in args[i + 1]:
-                    k, v = args[i + 1].split("=", 1)
-                    sets[k] = v
-            cases.append(dict(name=w[2], studies=w[1].split(","), after=w[3], scene_file=args[0],
-                              sets=sets))
-    return cases
+    """The case list's cases of one scale (studies/cases.py), as the report uses them."""
+    return [dict(name=n, studies=c["studies"], after=c["after"], scene_file=c["args"][0],
+                 sets=c["sets"]) for n, c in cases_list.read_cases(path, scale).items()]
 
 
 class Case:
@@ -677,16 +667,8 @@ class Report:
             for c in sorted(hz, key=lambda c: (c.key("geometry.kind"), -c.num("geometry.layer_thickness"), c.N)):
                 h = c.hist("compaction")
                 axi = c.key("geometry.kind") == "axisymmetric"
-                # plane strain: Hertz's load per unit length counts the full width 2a, the
-                # quarter cell carries the half 0 <= x <= a (as cell/validate.c)
-                a, P = h["a_top"][-1], h["Fy"][-1] * (1 if axi else 2)
-                E, nu = c.num("material.E", 100), c.num("material.nu", 0.3)
-                Es = E / (1 - nu ** 2)
+                a, P, aH = h["a_top"][-1], *hertz_at_end(c)
                 R = c.radius
-                if axi:
-                    aH = (3 * P * R / (4 * Es)) ** (1 / 3)
-                else:
-                    aH = math.sqrt(4 * P * R / (math.pi * Es))
                 # at the given indentation (axisymmetric): Hertz's a = sqrt(R delta), delta
                 # the top plane's travel (the sphere's approach to the plane; plane strain has
                 # no indentation without a length scale, so none there)
@@ -788,10 +770,7 @@ class Report:
             pts = []
             for c in g:
                 h = c.hist("compaction")
-                axi = kind == "axisymmetric"
-                P = h["Fy"][-1] * (1 if axi else 2)
-                Es = c.num("material.E", 100) / (1 - c.num("material.nu", 0.3) ** 2)
-                aH = (3 * P * c.radius / (4 * Es)) ** (1 / 3) if axi else math.sqrt(4 * P * c.radius / (math.pi * Es))
+                _, aH = hertz_at_end(c)
                 e = abs(h["a_top"][-1] / aH - 1)
                 rows.append([f"Hertz a at a = 0.05 R, {kind}, t = w", c.name, c.N, c.dofs, "",
                              int(c.total("increments")), int(c.total("iterations")),
@@ -863,6 +842,18 @@ class Report:
             f.write(text)
         os.replace(path + ".part", path)
         return path
+
+
+def hertz_at_end(c):
+    """Hertz's load and contact radius at the end of an elastic case's compaction: (P, a_H),
+    P the FE load (plane strain: 2 Fy, as cell/validate.c, since Hertz's load per unit length
+    counts the full width 2a and the quarter cell carries 0 <= x <= a); axisymmetric
+    a_H^3 = 3PR/(4E*), plane strain a_H^2 = 4PR/(pi E*)."""
+    axi = c.key("geometry.kind") == "axisymmetric"
+    P = c.hist("compaction")["Fy"][-1] * (1 if axi else 2)
+    Es = c.num("material.E", 100) / (1 - c.num("material.nu", 0.3) ** 2)
+    aH = (3 * P * c.radius / (4 * Es)) ** (1 / 3) if axi else math.sqrt(4 * P * c.radius / (math.pi * Es))
+    return P, aH
 
 
 def source_commit():
