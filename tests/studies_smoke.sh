@@ -39,35 +39,42 @@ os.execvp(sys.argv[1], sys.argv[1:])' "$SNAKEMAKE" -s "$root/studies/Snakefile" 
 ncases=$(awk '$1 == "smoke" { n++ } END { print n + 0 }' "$root/studies/cases.txt")
 
 # ---- 1. interrupt a running study ----------------------------------------------------------
-# Ctrl-C in a terminal sends SIGINT to the whole process group: Snakemake and its runs
-snake "$work/first.log" &
-pid=$!
-i=0
-while [ "$(ls "$out"/smoke/*.done 2>/dev/null | wc -l)" -lt $((ncases / 3)) ] && [ $i -lt 600 ]; do
-  kill -0 $pid 2>/dev/null || break
-  sleep 0.2; i=$((i + 1))
-done
-# then wait for a case under way, with its output written (so that the restart has one
-# to resume), and interrupt a moment later
-running() {
+# Ctrl-C in a terminal sends SIGINT to the whole process group: Snakemake and its runs.
+# The interrupt waits for a third of the cases, then for a case under way with its output
+# written (so that the restart has one to resume).  A smoke case lasts a second or two and
+# may end between that look and the signal, leaving nothing to resume (seen once in six
+# runs): then the study is started and interrupted again, up to three times.
+running() { # a case with an output and without a marker
   for c in "$out"/smoke/*.cmd; do
     n=${c%.cmd}
     [ -f "$n.h5" ] && [ ! -f "$n.done" ] && return 0
   done
   return 1
 }
-i=0
-while ! running && [ $i -lt 300 ]; do
-  kill -0 $pid 2>/dev/null || break
-  sleep 0.05; i=$((i + 1))
+attempt=0
+while :; do
+  attempt=$((attempt + 1))
+  snake "$work/first.log" &
+  pid=$!
+  i=0
+  while [ "$(ls "$out"/smoke/*.done 2>/dev/null | wc -l)" -lt $((ncases / 3)) ] && [ $i -lt 600 ]; do
+    kill -0 $pid 2>/dev/null || break
+    sleep 0.2; i=$((i + 1))
+  done
+  i=0
+  while ! running && [ $i -lt 300 ]; do
+    kill -0 $pid 2>/dev/null || break
+    sleep 0.05; i=$((i + 1))
+  done
+  "$PY" -c 'import os, signal, sys; os.killpg(int(sys.argv[1]), signal.SIGINT)' $pid
+  wait $pid; rc1=$?
+  # every job of the interrupted run must be gone (within 10 s)
+  i=0
+  while pgrep -f "$out/smoke/" >/dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.2; i=$((i + 1)); done
+  pgrep -af "$out/smoke/" >/dev/null 2>&1 && fail "processes left after the interrupt: $(pgrep -af "$out/smoke/" | head -3)"
+  running && break
+  [ $attempt -lt 3 ] || break
 done
-sleep 0.3
-"$PY" -c 'import os, signal, sys; os.killpg(int(sys.argv[1]), signal.SIGINT)' $pid
-wait $pid; rc1=$?
-# every job of the interrupted run must be gone (within 10 s)
-i=0
-while pgrep -f "$out/smoke/" >/dev/null 2>&1 && [ $i -lt 50 ]; do sleep 0.2; i=$((i + 1)); done
-pgrep -af "$out/smoke/" >/dev/null 2>&1 && fail "processes left after the interrupt: $(pgrep -af "$out/smoke/" | head -3)"
 ls "$out"/smoke/*.done 2>/dev/null | sed 's|.*/||; s|\.done$||' | sort > "$work/done-before"
 nbefore=$(wc -l < "$work/done-before")
 [ "$rc1" != 0 ] || fail "the interrupted Snakemake exited 0"
@@ -139,7 +146,7 @@ PYEOF
 
 t1=$(date +%s)
 if [ $fails = 0 ]; then
-  echo "studies smoke: ok ($ncases cases; interrupted after $nbefore, $((ncases - nbefore)) run again, $resumed resumed from their files; report with every section; $((t1 - t0)) s)"
+  echo "studies smoke: ok ($ncases cases; interrupted after $nbefore (interrupts: $attempt), $((ncases - nbefore)) run again, $resumed resumed from their files; report with every section; $((t1 - t0)) s)"
 else
   echo "studies smoke: $fails failures"
   exit 1
