@@ -17,6 +17,7 @@ void cell_disp_start(cell_disp_ctl *dc, const cell_stepper *S)
   dc->W_hi = dc->phi_hi = 0;
   dc->phi_c = dc->phi_prev = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
+  dc->jumps = 0;
 }
 
 /* The travel of this increment: the step, up to the probe's maximum travel; in a landing
@@ -123,6 +124,7 @@ int cell_disp_accepted(cell_disp_ctl *dc, cell_stepper *S, const cell_trial *t, 
 {
   dc->phi_prev = dc->phi_c;
   dc->phi_c = t->phi;
+  dc->jumps = 0;
   dc->dW_prev = dc->dW_last = t->step;
   if (v == CELL_VERDICT_LANDED) {
     dc->have_hi = 0;
@@ -177,6 +179,15 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
 void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step)
 {
   dc->h = fmin(dc->h, step) * S->so->cut;
+  /* A running crack: two crack jumps with no accepted displacement-controlled increment
+   * between (relaxation increments do not count), then a failed trial.  The failure is
+   * the crack's, not the step's: straight to the stalled step that further cuts would
+   * reach (the next jump moves the plane by it).  Measured on the default probe-normal
+   * (N = 360): past the peak, every restart after such a pair failed at the full step
+   * and at each of the three cuts to the stall, 25 iterations each (450 of the stage's
+   * 3173); before the peak no two jumps follow each other there. */
+  if (dc->jumps >= 2)
+    while (!cell_disp_stalled(dc, S)) dc->h *= S->so->cut;
   /* a failed trial says nothing about the target: forget the bracket and approach again
    * with the smaller step */
   dc->have_hi = 0;
@@ -190,6 +201,8 @@ void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
   dc->phi_prev = dc->phi_c = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
 }
+
+void cell_disp_jumped(cell_disp_ctl *dc) { dc->jumps++; }
 
 int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S)
 {
