@@ -350,8 +350,10 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int
       fail();
     }
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
-    running[0] += t.running_cuts;
-    running[1] += t.running_missed;
+    if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
+      running[0] += t.running_cuts;
+      running[1] += t.running_missed;
+    }
     if (ids[i] == CELL_STAGE_EJECTION) assert_int_equal(cell_model_save(md, &ejected), 0);
     cell_record_free(&r);
   }
@@ -370,7 +372,8 @@ static void test_monitor_account(void **state)
    * running crack measured) */
   account_life(0.002, 200, total, running);
   print_message("running crack: %d cuts, %d not followed by a remedy\n", running[0], running[1]);
-  /* a failed trial of a running crack is a stall at once: the next event is a remedy */
+  /* a failed trial of a probe's running crack is a stall at once: the next event is a
+   * remedy */
   assert_true(running[0] > 0);
   assert_int_equal(running[1], 0);
   /* the scenes reach what the test is about */
