@@ -35,6 +35,11 @@ INC_CELL  := -Icell -Imaterial -Ibc -I/usr/include/suitesparse \
 # OpenMP: the element loop of the assembly runs on every core (cell/assemble.c); the
 # thread count is OpenMP's (OMP_NUM_THREADS), and results do not depend on it
 OMP       ?= -fopenmp
+# Idle OpenMP threads sleep instead of spinning between two assemblies: measured on this
+# 2-core machine (compaction to RD 0.85, N = 360), the same wall time when it is idle
+# (6.6 s; 25 % less CPU), 14.5-15.2 s against 18.3-20.2 s when it is loaded (load 4).
+# Every target's runs inherit it; set OMP_WAIT_POLICY to override.
+export OMP_WAIT_POLICY ?= PASSIVE
 CFLAGS    += -std=c11 $(OPT) -g -Wall -Wextra -Wshadow -MMD -MP $(SAN) $(OMP)
 LDFLAGS   += $(SAN) $(OMP)
 LDLIBS_MAT  := -lm
