@@ -17,6 +17,7 @@ void cell_disp_start(cell_disp_ctl *dc, const cell_stepper *S)
   dc->W_hi = dc->phi_hi = 0;
   dc->phi_c = dc->phi_prev = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
+  dc->jumps = 0;
 }
 
 /* The travel of this increment: the step, up to the probe's maximum travel; in a landing
@@ -123,6 +124,7 @@ int cell_disp_accepted(cell_disp_ctl *dc, cell_stepper *S, const cell_trial *t, 
 {
   dc->phi_prev = dc->phi_c;
   dc->phi_c = t->phi;
+  dc->jumps = 0;
   dc->dW_prev = dc->dW_last = t->step;
   if (v == CELL_VERDICT_LANDED) {
     dc->have_hi = 0;
@@ -177,6 +179,23 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
 void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step)
 {
   dc->h = fmin(dc->h, step) * S->so->cut;
+  /* A running crack in a probe: two crack jumps with no accepted displacement-controlled
+   * increment between (relaxation increments do not count), then a failed trial.  The
+   * failure is the crack's, not the step's: straight to the stalled step that further
+   * cuts would reach (the next jump moves the plane by it).  Measured on the default
+   * probe-normal (N = 360): past the peak, every restart after such a pair failed at the
+   * full step and at each of the three cuts to the stall, 25 iterations each (450 of the
+   * stage's 3173); before the peak no two jumps follow each other there.  In the fine
+   * scene's probe-normal (N = 1080, RD 0.979) such cuts do pass (96 jumps against 48,
+   * 9582 iterations against 10884): SN -0.93 %, ST +1.43 %, the size of its strengths'
+   * scatter when the crack jumps fall otherwise (README, "Damaging paths are
+   * chaotic": -0.48 % and -1.82 % with a tighter Krylov tolerance).  Not in the
+   * zero-force stages, where cuts after two jumps often pass: in the fine scene's
+   * unloading (N = 1080, RD 0.979) the rule made 97 jumps of 19 and 9747 iterations of
+   * 4351, and at N = 120, G = 1e-4 it ended the unloading in a jump across zero force
+   * (by 0.0023) instead of a landing. */
+  if (dc->jumps >= 2 && S->def->end == CELL_END_PROBE)
+    while (!cell_disp_stalled(dc, S)) dc->h *= S->so->cut;
   /* a failed trial says nothing about the target: forget the bracket and approach again
    * with the smaller step */
   dc->have_hi = 0;
@@ -190,6 +209,8 @@ void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
   dc->phi_prev = dc->phi_c = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
 }
+
+void cell_disp_jumped(cell_disp_ctl *dc) { dc->jumps++; }
 
 int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S)
 {

@@ -168,6 +168,7 @@ static int when_jump(const cell_stepper *S, const cell_trial *t)
 static int apply_jump(cell_stepper *S, const cell_trial *t, int *acted)
 {
   S->count[CELL_COUNT_CRACK_JUMP]++;
+  cell_disp_jumped(&S->dc);
   int rr = relax_jump(S, t->Wc + S->def->dir * S->dc.h);
   if (rr < 0) return rr;
   if (rr == 2) return 0; /* interrupted: the committed state ends the stage */

@@ -23,6 +23,8 @@ typedef struct {
   /* aiming at the target: the quantity before and after the last step, and that step */
   double phi_prev, phi_c, dW_prev;
   double dW_last;          /* the last accepted step, for the extrapolating predictor */
+  int jumps;               /* crack jumps since the last accepted increment (a running
+                            * crack at 2 or more: see cell_disp_cut) */
 } cell_disp_ctl;
 
 typedef struct {
@@ -55,7 +57,7 @@ typedef enum {
 /* The stepper's scalars that a resumed stage needs: every field of cell_stepper and of
  * its controls that carries over from one increment to the next (stage_resume.c lists
  * them by name). */
-enum { CELL_STEP_NFIELD = 41 };
+enum { CELL_STEP_NFIELD = 42 };
 
 /* The state at the top of the stepper's loop, between two increments: the only moment at
  * which a stage can be continued as if it had never stopped.  Taken at every such moment
@@ -142,6 +144,7 @@ int cell_disp_accepted(cell_disp_ctl *dc, cell_stepper *S, const cell_trial *t, 
 void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters);
 void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step);
 void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S);
+void cell_disp_jumped(cell_disp_ctl *dc); /* a crack jump (arrested or not) happened */
 int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S);
 
 /* The arc (control_arc.c). */

@@ -236,11 +236,28 @@ static void test_newton_texts(void **state)
 
 typedef struct {
   int accept, relax, cut, overshoot, reject, end, jump_events, tip_events, to_arc, to_disp, other;
+  /* a running crack (control_disp.c): crack jumps since the last displacement-controlled
+   * increment; the cuts of displacement control made after two or more; those not
+   * followed at once by a remedy (its relaxation increments, a jump, a crack tip) or
+   * the end; whether the last event was such a cut */
+  int jumps_since, running_cuts, running_missed, running_pending;
 } tally;
 
 static void count_event(void *ctx, const cell_step_event *ev)
 {
   tally *t = ctx;
+  if (t->running_pending) {
+    t->running_pending = 0;
+    if (ev->kind != CELL_EVENT_RELAX && ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
+      t->running_missed++;
+  }
+  if (ev->kind == CELL_EVENT_REMEDY && !strncmp(ev->what, "crack-jump", 10)) t->jumps_since++;
+  if ((ev->kind == CELL_EVENT_ACCEPT || ev->kind == CELL_EVENT_LANDED) && !ev->arc)
+    t->jumps_since = 0;
+  if (ev->kind == CELL_EVENT_CUT && !ev->arc && t->jumps_since >= 2) {
+    t->running_cuts++;
+    t->running_pending = 1;
+  }
   switch (ev->kind) {
   case CELL_EVENT_ACCEPT:
   case CELL_EVENT_LANDED: t->accept++; break;
@@ -276,12 +293,12 @@ static void dep_event(void *ctx, const cell_step_event *ev)
   if (ev->kind == CELL_EVENT_REJECT) t->rejects++;
 }
 
-/* Two lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
+/* Lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
  * its return to displacement control and crack-tip failures (G = 0.006 with the crack
- * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip):
- * every increment, cut and switch the stage counts is one monitor event, and one END per
- * stage. */
-static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
+ * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip)
+ * and a running crack (G = 0.002 with the jumps): every increment, cut and switch the
+ * stage counts is one monitor event, and one END per stage. */
+static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int running[2])
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -333,6 +350,10 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
       fail();
     }
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
+    if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
+      running[0] += t.running_cuts;
+      running[1] += t.running_missed;
+    }
     if (ids[i] == CELL_STAGE_EJECTION) assert_int_equal(cell_model_save(md, &ejected), 0);
     cell_record_free(&r);
   }
@@ -344,9 +365,17 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N])
 static void test_monitor_account(void **state)
 {
   (void)state;
-  int total[CELL_COUNT_N] = {0};
-  account_life(0.006, 200, total);
-  account_life(0.002, 0, total);
+  int total[CELL_COUNT_N] = {0}, running[2] = {0};
+  account_life(0.006, 200, total, running);
+  account_life(0.002, 0, total, running);
+  /* G = 0.002 with crack jumps: its probes' cracks run, jump after jump (12 cuts of a
+   * running crack measured) */
+  account_life(0.002, 200, total, running);
+  print_message("running crack: %d cuts, %d not followed by a remedy\n", running[0], running[1]);
+  /* a failed trial of a probe's running crack is a stall at once: the next event is a
+   * remedy */
+  assert_true(running[0] > 0);
+  assert_int_equal(running[1], 0);
   /* the scenes reach what the test is about */
   assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
   assert_true(total[CELL_COUNT_TO_ARC] > 0);
