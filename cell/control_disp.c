@@ -180,9 +180,9 @@ void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step)
 {
   dc->h = fmin(dc->h, step) * S->so->cut;
   /* A running crack in a probe: two crack jumps with no accepted displacement-controlled
-   * increment between (relaxation increments do not count), then a failed trial.  The
-   * failure is the crack's, not the step's: straight to the stalled step that further
-   * cuts would reach (the next jump moves the plane by it).  Measured on the default
+   * increment between (relaxation and arc increments do not count), then a failed
+   * trial.  The failure is the crack's, not the step's: straight to the stalled step
+   * that further cuts would reach (the next jump moves the plane by it).  Measured on the default
    * probe-normal (N = 360): past the peak, every restart after such a pair failed at the
    * full step and at each of the three cuts to the stall, 25 iterations each (450 of the
    * stage's 3173); before the peak no two jumps follow each other there.  In the fine

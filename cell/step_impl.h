@@ -23,8 +23,8 @@ typedef struct {
   /* aiming at the target: the quantity before and after the last step, and that step */
   double phi_prev, phi_c, dW_prev;
   double dW_last;          /* the last accepted step, for the extrapolating predictor */
-  int jumps;               /* crack jumps since the last accepted increment (a running
-                            * crack at 2 or more: see cell_disp_cut) */
+  int jumps;               /* crack jumps since the last accepted displacement-controlled
+                            * increment (a running crack at 2 or more: cell_disp_cut) */
 } cell_disp_ctl;
 
 typedef struct {
