@@ -16,6 +16,9 @@
 #   stages.txt    each stage's order, status, reason (byte for byte) and solver counters
 #                 (increments, iterations, cuts, factorizations, symbolic), from info --json
 #   results.txt   /results, each value as the shortest text that reads back exactly
+#   decisions.txt the stepper's decisions (`--monitor`) counted per stage and kind, with
+#                 Newton's diagnosis of each cut and each remedy's name, numbers as #:
+#                 which branches of the stepper a case reaches
 #   checkpoints.sha256
 #                 SHA-256 of every checkpoint dataset's bytes and every checkpoint
 #                 attribute of every stage: exact, and small enough for the N = 360 scene
@@ -91,8 +94,19 @@ run_one() { # NAME
   rm -rf "$d"; mkdir -p "$d"
   if [ "$from" != "-" ]; then set -- "$@" --from "$work/${from%%:*}/out.h5:${from#*:}"; fi
   t0=$(date +%s)
-  "$BIN" run "$@" -o "$d/out.h5" --quiet >"$d/stdout" 2>"$d/stderr"
+  "$BIN" run "$@" -o "$d/out.h5" --quiet --monitor >"$d/stdout" 2>"$d/stderr"
   echo $? > "$d/exit"
+  # the stepper's decisions by kind, with Newton's diagnosis of every cut and the name of
+  # every remedy (numbers as #): what each case reaches (x-mech: the mechanism test)
+  awk '$3 ~ /^(accept|landed|overshoot|reject|cut|remedy|relax)$/ {
+         w = ""
+         k = $3
+         if ($3 == "cut") {
+           if ($4 == "arc") k = "cut on the arc"
+           w = $0; sub(/.*iterations  /, "", w); gsub(/[0-9][0-9.e+-]*/, "#", w)
+         } else if ($3 == "remedy") { w = $4; for (i = 5; i <= NF; i++) w = w " " $i }
+         n[$1 " " k (w != "" ? ": " w : "")]++ }
+       END { for (k in n) print k " = " n[k] }' "$d/stdout" | LC_ALL=C sort > "$d/decisions.txt"
   t1=$(date +%s)
   echo "$((t1 - t0))" > "$d/seconds"
   [ -f "$d/out.h5" ] || { echo "regress: $name wrote no file" >&2; return 1; }
@@ -144,7 +158,8 @@ for c in $sel; do
   d="$work/$c" g="$GOLDEN/$c"
   if [ "$update" = 1 ]; then
     rm -rf "$g"; mkdir -p "$g"
-    cp "$d/exit" "$d/stages.txt" "$d/results.txt" "$d/checkpoints.sha256" "$d"/*.csv "$g/"
+    cp "$d/exit" "$d/stages.txt" "$d/results.txt" "$d/checkpoints.sha256" "$d/decisions.txt" \
+      "$d"/*.csv "$g/"
     case " $H5_CASES " in *" $c "*) [ -f "$d/checkpoints.h5" ] && cp "$d/checkpoints.h5" "$g/" ;; esac
     echo "updated  $c ($(cat "$d/seconds") s)"
     continue
@@ -152,7 +167,7 @@ for c in $sel; do
   msg=""
   [ -d "$g" ] || msg=" no golden files"
   if [ -z "$msg" ]; then
-    for f in exit stages.txt results.txt checkpoints.sha256; do
+    for f in exit stages.txt results.txt checkpoints.sha256 decisions.txt; do
       cmp -s "$g/$f" "$d/$f" || msg="$msg $f"
     done
     for f in "$g"/*.csv "$d"/*.csv; do
@@ -168,7 +183,7 @@ for c in $sel; do
   if [ -n "$msg" ]; then
     bad=1
     echo "DIFFERS  $c:$msg"
-    for f in exit stages.txt results.txt checkpoints.sha256; do
+    for f in exit stages.txt results.txt checkpoints.sha256 decisions.txt; do
       [ -f "$g/$f" ] && ! cmp -s "$g/$f" "$d/$f" && diff "$g/$f" "$d/$f" | head -8 | sed 's/^/    /'
     done
     for b in $msg; do
