@@ -34,6 +34,8 @@ cd "$(dirname "$0")/.."
 GOLDEN=${REGRESS_GOLDEN:-tests/golden}
 PY=${PYTHON:-/usr/bin/python3}
 H5_CASES=${REGRESS_H5_CASES:-"tiny stuck guard r24 r24-from"}
+# the golden text files of every case (besides its <stage>.csv), in the order they are shown
+TEXT_FILES="exit stages.txt results.txt checkpoints.sha256 decisions.txt"
 update=0 one=""
 if [ "${1:-}" = "--one" ]; then one=$2; shift 2; fi
 if [ "${1:-}" = "--update" ]; then update=1; shift; fi
@@ -158,8 +160,8 @@ for c in $sel; do
   d="$work/$c" g="$GOLDEN/$c"
   if [ "$update" = 1 ]; then
     rm -rf "$g"; mkdir -p "$g"
-    cp "$d/exit" "$d/stages.txt" "$d/results.txt" "$d/checkpoints.sha256" "$d/decisions.txt" \
-      "$d"/*.csv "$g/"
+    for f in $TEXT_FILES; do cp "$d/$f" "$g/"; done
+    cp "$d"/*.csv "$g/"
     case " $H5_CASES " in *" $c "*) [ -f "$d/checkpoints.h5" ] && cp "$d/checkpoints.h5" "$g/" ;; esac
     echo "updated  $c ($(cat "$d/seconds") s)"
     continue
@@ -167,7 +169,7 @@ for c in $sel; do
   msg=""
   [ -d "$g" ] || msg=" no golden files"
   if [ -z "$msg" ]; then
-    for f in exit stages.txt results.txt checkpoints.sha256 decisions.txt; do
+    for f in $TEXT_FILES; do
       cmp -s "$g/$f" "$d/$f" || msg="$msg $f"
     done
     for f in "$g"/*.csv "$d"/*.csv; do
@@ -183,7 +185,7 @@ for c in $sel; do
   if [ -n "$msg" ]; then
     bad=1
     echo "DIFFERS  $c:$msg"
-    for f in exit stages.txt results.txt checkpoints.sha256 decisions.txt; do
+    for f in $TEXT_FILES; do
       [ -f "$g/$f" ] && ! cmp -s "$g/$f" "$d/$f" && diff "$g/$f" "$d/$f" | head -8 | sed 's/^/    /'
     done
     for b in $msg; do
