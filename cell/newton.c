@@ -150,12 +150,14 @@ static void step_back(cell_model *md, double s, const iterate *it)
 /* The largest nodal component of the update over the free dofs; a node moved by more than
  * reach times dlim is counted in res->node/hits (consecutive updates moving the same node
  * that far: the signature of a mechanism). */
-static double track_update(const cell_model *md, double dlim, int reach, cell_newton_result *res)
+static double track_update(const cell_model *md, double dlim, int reach, cell_newton_result *res,
+                           int *moved)
 {
   double dmax = 0;
   int dm = -1;
   for (int d = 0; d < md->ndof; d++)
     if (md->route[d] == d && fabs(md->dz[d]) > dmax) dmax = fabs(md->dz[d]), dm = d;
+  *moved = dm >= 0 ? dm / 2 : -1;
   if (dmax > reach * dlim) {
     const int node = dm / 2;
     res->hits = node == res->node ? res->hits + 1 : 1;
@@ -219,7 +221,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   int released_at = 0; /* the iteration of the last release (solver_opts.c: release_budget) */
   int have_dir = 0, tries = 0, first = 1;
   iterate from = {{0, 0}, {0, 0}};
-  cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0};
+  cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0, .moved = -1};
   for (;;) {
     /* a signal is answered within one iteration (issue 13: exit within a second; an
      * increment at N = 1080 can take several) */
@@ -242,7 +244,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       tries++;
       cell_con_back(c, md, &w, s);
       step_back(md, s, &from);
-      shown = (cell_newton_iterate){.kind = CELL_ITERATE_BACKTRACK, .step = s};
+      shown = (cell_newton_iterate){.kind = CELL_ITERATE_BACKTRACK, .step = s, .moved = -1};
       continue;
     }
     if (rc == CELL_ASSEMBLY_DOMAIN) return finish(res, CELL_NEWTON_DOMAIN, o);
@@ -259,7 +261,8 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     }
     if (released) {
       released_at = res->iterations;
-      shown = (cell_newton_iterate){.kind = CELL_ITERATE_RELEASE, .released = released};
+      shown = (cell_newton_iterate){.kind = CELL_ITERATE_RELEASE, .released = released,
+                                    .moved = -1};
       r0 = -1;
       cell_model_impose(md);
       if (pr->load_plane && !cell_model_plane_live(md, c->plane))
@@ -292,7 +295,8 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
      * failed elements, a contact front) is shortened to that: the tangent says nothing
      * reliable that far away */
     const double dlim = cell_model_half_element(md);
-    const double dmax = track_update(md, dlim, o->mechanism_reach, res);
+    int moved;
+    const double dmax = track_update(md, dlim, o->mechanism_reach, res, &moved);
     if (md->damage_on && res->hits >= o->mechanism_hits &&
         cell_model_held_by_damage(md, res->node, o->mechanism_D))
       return finish(res, CELL_NEWTON_MECHANISM, o);
@@ -313,7 +317,8 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     if (activated) cell_model_pend_new_ties(md);
     cell_model_impose(md);
     if (activated) merit_prev = INFINITY, r0 = -1;
-    shown = (cell_newton_iterate){.kind = CELL_ITERATE_UPDATE, .step = s, .activated = activated};
+    shown = (cell_newton_iterate){.kind = CELL_ITERATE_UPDATE, .step = s, .activated = activated,
+                                  .reach = dmax / dlim, .moved = moved};
     first = 0;
   }
 }

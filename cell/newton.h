@@ -84,6 +84,9 @@ typedef struct cell_newton_iterate {
   int tied;                /* tied nodes now, both planes */
   int plastic;             /* Gauss points flowing plastically from the committed state */
   int node;                /* node of the largest residual, -1: a plane equation */
+  double reach;            /* an update's largest nodal component over half an element,
+                              before the half-element limit shortened it (0: none) */
+  int moved;               /* ... and its node (-1: none) */
 } cell_newton_iterate;
 
 typedef enum { CELL_CON_POSITION, CELL_CON_ARC, CELL_CON_PROCESS } cell_con_kind;

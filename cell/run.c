@@ -130,8 +130,11 @@ static void newton_monitor(void *ctx, cell_stage_id stage, int inc, const cell_n
   if (it->kind == CELL_ITERATE_RELEASE) printf("          tied -%-3d", it->released);
   else printf(" s %.3f  tied +%-3d", it->step, it->activated);
   printf("  tied %4d  plastic %6d  worst ", it->tied, it->plastic);
-  if (it->node >= 0) printf("node %d\n", it->node);
-  else printf("plane\n");
+  char worst[24] = "plane";
+  if (it->node >= 0) snprintf(worst, sizeof worst, "node %d", it->node);
+  /* the update's largest nodal move, in half elements, before the limit shortened it */
+  if (it->moved >= 0) printf("%-11s  du %9.3g h/2 node %d\n", worst, it->reach, it->moved);
+  else printf("%s\n", worst);
   fflush(stdout);
 }
 

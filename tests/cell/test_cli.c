@@ -2106,7 +2106,8 @@ static void test_monitor_report(void **state)
 /* --monitor=newton: the step decisions and, before each, one line per Newton iterate.  Each
  * Newton solve starts at iteration 0; an accepted increment's last iterate is converged
  * (|r| at most tol_force = 1e-8) and its iteration number is the accept line's count; a
- * release or backtrack line adds no iteration (the same number as the line before it). */
+ * release or backtrack line adds no iteration (the same number as the line before it); an
+ * update line names its largest nodal move in half elements, consistent with its length. */
 static void test_monitor_newton(void **state)
 {
   tcase *t = *state;
@@ -2137,6 +2138,19 @@ static void test_monitor_newton(void **state)
         if (strcmp(led, "update") && strcmp(led, "backtrack") && strcmp(led, "release")) bad++;
         if (strcmp(led, "update") && it != prev_it) bad++;           /* no new iteration */
         if (!strcmp(led, "update") && it != 0 && it != prev_it + 1) bad++;
+        if (!strcmp(led, "update") && it > 0) {
+          /* the update's largest nodal move in half elements: a full update moved no node
+           * by more than half an element; a shortened one is cut to exactly that (position
+           * control, this run's only constraint) */
+          double s, reach;
+          int node;
+          const char *ps = strstr(line, " s "), *pd = strstr(line, "  du ");
+          if (!ps || !pd || sscanf(ps, " s %lf", &s) != 1 ||
+              sscanf(pd, "  du %lf h/2 node %d", &reach, &node) != 2 || node < 0)
+            bad++;
+          else if (s >= 1 ? reach > 1.005 : fabs(s - 1 / reach) > 6e-4)
+            bad++;
+        }
         prev_it = last_it = it;
         last_r = r;
       }
