@@ -187,10 +187,12 @@ regress-update: deps
 	sh tests/regress.sh --update $(BIN)
 
 # ---- bench -------------------------------------------------------------------------
-# BENCH=hertz|compaction|pipeline|fine runs one group only
+# BENCH=hertz|compaction|pipeline|fine runs one group only; BENCH_ARGS are passed on
+# (--spread K: every case K times with the Krylov tolerance moved, and their spread;
+# --set section.key=value: a lever on every case)
 bench: deps
 	$(MAKE) $(BIN)
-	$(BIN) bench $(if $(BENCH),--only $(BENCH))
+	$(BIN) bench $(if $(BENCH),--only $(BENCH)) $(BENCH_ARGS)
 
 # ---- studies: Snakemake runs the case list studies/cases.txt (studies/Snakefile) ---------------
 #   make studies [STUDY=mesh|cohesion|density|validation|speed] [SCALE=full|smoke] [CORES=n]

@@ -11,6 +11,12 @@
  * warning when the two differ by more than 20 %): wall times in that unit
  * ("factorization-equivalents") compare across meshes and across loads of a shared
  * machine, where seconds do not (issue 12).
+ * `--set section.key=value` puts a lever on every case (a case's own value of that key gives
+ * way); `--spread K` runs every case K times, the Krylov tolerance moved by decades, and
+ * prints the spread of its Newton iterations, factorization-equivalents, SN and ST.  The
+ * damaging stages' paths are chaotic (README, "Limits"): one run's iteration count moves by
+ * 5-10 % and SN by about 1 % under such a change, so a lever is judged against the spread,
+ * not against one run.
  * A timing is never a test: this is the place for them.
  */
 #define _DEFAULT_SOURCE /* wait4 */
@@ -27,8 +33,10 @@
 
 #include "cell.h"
 #include "cw_err.h"
+#include "h5io.h"
 #include "linsolve.h"
 #include "model.h"
+#include "output_impl.h"
 #include "validate.h"
 
 typedef struct {
@@ -37,6 +45,52 @@ typedef struct {
   const char *sets[12];
 } bench_case;
 
+/* One run of a case: its scene and every --set it gets -- the case's own, the user's
+ * (`cellwork bench --set`, for every case; a case's own value of the same key gives way)
+ * and the spread's perturbation. */
+enum { BENCH_MAX_USER = 8, BENCH_MAX_SPREAD = 5, BENCH_MAX_SETS = 12 + BENCH_MAX_USER + 1 };
+typedef struct {
+  const char *scene;
+  const char *sets[BENCH_MAX_SETS];
+  int n;
+  char perturb[64];
+} bench_run;
+
+/* What one run measured, for the spread's summary. */
+typedef struct {
+  int ok, iterations;
+  double wall, feq;
+  double sn, st;
+  int has_sn, has_st;
+} bench_stats;
+
+static size_t key_len(const char *set)
+{
+  const char *e = strchr(set, '=');
+  return e ? (size_t)(e - set) : strlen(set);
+}
+
+static void build_run(bench_run *r, const bench_case *c, const char *const *user, int nuser,
+                      const char *perturb)
+{
+  r->scene = c->scene;
+  r->n = 0;
+  for (int i = 0; i < 12 && c->sets[i]; i++) {
+    int overridden = 0;
+    for (int u = 0; u < nuser; u++)
+      if (key_len(user[u]) == key_len(c->sets[i]) &&
+          !strncmp(user[u], c->sets[i], key_len(c->sets[i])))
+        overridden = 1;
+    if (!overridden) r->sets[r->n++] = c->sets[i];
+  }
+  for (int u = 0; u < nuser; u++) r->sets[r->n++] = user[u];
+  r->perturb[0] = 0;
+  if (perturb) {
+    snprintf(r->perturb, sizeof r->perturb, "%s", perturb);
+    r->sets[r->n++] = r->perturb;
+  }
+}
+
 static int cmp_double(const void *a, const void *b)
 {
   double x = *(const double *)a, y = *(const double *)b;
@@ -44,7 +98,7 @@ static int cmp_double(const void *a, const void *b)
 }
 
 /* Run one case in a child; returns the child's exit status, *wall and *maxrss_kb. */
-static int run_child(const bench_case *c, const char *out, double *wall, long *maxrss_kb)
+static int run_child(const bench_run *c, const char *out, double *wall, long *maxrss_kb)
 {
   double t0 = cell_clock();
   fflush(stdout);
@@ -54,7 +108,7 @@ static int run_child(const bench_case *c, const char *out, double *wall, long *m
     /* a fresh image of this program (`cellwork run`), not the fork's copy of this process:
      * OpenMP's threads (the assembly) and gmsh's state are not copied by fork, and a
      * forked child's first parallel region would wait for them forever */
-    char *argv[6 + 2 * 12 + 1];
+    char *argv[6 + 2 * BENCH_MAX_SETS + 1];
     int a = 0;
     argv[a++] = "cellwork";
     argv[a++] = "run";
@@ -62,7 +116,7 @@ static int run_child(const bench_case *c, const char *out, double *wall, long *m
     argv[a++] = "-o";
     argv[a++] = (char *)out;
     argv[a++] = "--quiet";
-    for (int n = 0; n < 12 && c->sets[n]; n++) {
+    for (int n = 0; n < c->n; n++) {
       argv[a++] = "--set";
       argv[a++] = (char *)c->sets[n];
     }
@@ -81,13 +135,11 @@ static int run_child(const bench_case *c, const char *out, double *wall, long *m
 /* The speed unit (issue 12) of case c: one CHOLMOD factorization of the elastic tangent
  * of its mesh, timed now, in this process, on this machine's present load; 0 if the
  * scene or the mesh fails.  *nnode: the mesh's nodes. */
-static double case_unit(const bench_case *c, int *nnode)
+static double case_unit(const bench_run *c, int *nnode)
 {
   cell_scene sc;
-  int nsets = 0;
-  while (nsets < 12 && c->sets[nsets]) nsets++;
   *nnode = 0;
-  if (cell_scene_load(&sc, c->scene, nsets, (char **)c->sets)) return 0;
+  if (cell_scene_load(&sc, c->scene, c->n, (char **)c->sets)) return 0;
   cell_mesh *m = NULL;
   double unit = 0;
   if (!cell_mesh_create(&sc, &m)) {
@@ -98,20 +150,40 @@ static double case_unit(const bench_case *c, int *nnode)
   return unit;
 }
 
+/* SN and ST of output `out`, where it has them. */
+static void read_strengths(const char *out, bench_stats *bs)
+{
+  int rc = 0;
+  hid_t f = -1, res = -1;
+  TRY(cell_out_open(out, 0, &f));
+  if (!cell_h5_has(f, "results")) goto done;
+  TRY(cell_h5_open(out, f, "results", 1, &res));
+  for (int i = 0; i < CELL_NRESULTS; i++) {
+    const char *name = cell_result_field(i)->name;
+    if (!strcmp(name, "SN")) TRY(cell_out_read_result(out, res, i, &bs->sn, &bs->has_sn));
+    if (!strcmp(name, "ST")) TRY(cell_out_read_result(out, res, i, &bs->st, &bs->has_st));
+  }
+done:
+  CLOSE(res);
+  CLOSE(f);
+}
+
 /* unit0, unit1: the unit timed before and after the case.  Their mean is the unit; a
  * difference of more than 20 % says the machine's load changed during the case. */
-static void print_case(const bench_case *c, const char *out, int rc, double wall, long rss,
-                       int hertz, double unit0)
+static void print_case(const char *name, const bench_run *c, const char *out, int rc,
+                       double wall, long rss, int hertz, double unit0, bench_stats *bs)
 {
   cell_scene sc;
-  int nsets = 0;
-  while (nsets < 12 && c->sets[nsets]) nsets++;
-  if (cell_scene_load(&sc, c->scene, nsets, (char **)c->sets)) return;
+  memset(bs, 0, sizeof *bs);
+  if (cell_scene_load(&sc, c->scene, c->n, (char **)c->sets)) return;
   int nnode = 0;
   const double unit1 = case_unit(c, &nnode);
   const double unit = unit0 > 0 && unit1 > 0 ? 0.5 * (unit0 + unit1) : 0;
-  printf("\n%s  (exit %d, %d dofs, peak memory %.0f MB)\n", c->name, rc, 2 * nnode,
-         rss / 1024.0);
+  bs->ok = rc == 0;
+  bs->wall = wall;
+  bs->feq = unit > 0 ? wall / unit : NAN;
+  printf("\n%s%s%s  (exit %d, %d dofs, peak memory %.0f MB)\n", name, c->perturb[0] ? ", " : "",
+         c->perturb, rc, 2 * nnode, rss / 1024.0);
   printf("  wall %.1f s = %.0f factorization-equivalents (one CHOLMOD factorization of the "
          "elastic tangent: %.2f ms; %.2f before the case, %.2f after%s)\n",
          wall, unit > 0 ? wall / unit : NAN, 1e3 * unit, 1e3 * unit0, 1e3 * unit1,
@@ -130,6 +202,7 @@ static void print_case(const bench_case *c, const char *out, int rc, double wall
     qsort(it, n, sizeof(double), cmp_double);
     double med = n ? (n % 2 ? it[n / 2] : 0.5 * (it[n / 2 - 1] + it[n / 2])) : 0;
     free(it);
+    bs->iterations += r.iterations;
     printf("  %-17s %6d %7d %6.1f %5d %5d %4d %8.2f %8.2f %8.2f %8.2f %7.0f  %s\n",
            cell_stage_name(r.id), r.increments, r.iterations, med, r.cuts, r.factorizations,
            r.symbolic, r.t_assembly, r.t_factor, r.t_solve, r.t_wall,
@@ -143,18 +216,84 @@ static void print_case(const bench_case *c, const char *out, int rc, double wall
     }
     cell_record_free(&r);
   }
+  read_strengths(out, bs);
+}
+
+/* The spread of a case's copies: min, mean and max of its Newton iterations and of its
+ * wall time in factorization-equivalents, and of SN and ST where the copies have them
+ * (their range also relative to the mean).  A lever is judged against this. */
+static void print_spread(const bench_stats *b, int k)
+{
+  static const char *const rtol[BENCH_MAX_SPREAD] = {"1e-10", "1e-11", "1e-9", "1e-12", "1e-8"};
+  double v[BENCH_MAX_SPREAD];
+  const char *what[4] = {"newton iterations", "f-eq", "SN", "ST"};
+  printf("  spread over %d copies (solver.krylov_rtol", k);
+  for (int i = 0; i < k; i++) printf("%s %s", i ? "," : "", rtol[i]);
+  printf("):\n");
+  for (int q = 0; q < 4; q++) {
+    int n = 0;
+    for (int i = 0; i < k; i++) {
+      if (!b[i].ok) continue;
+      if (q == 0) v[n++] = b[i].iterations;
+      if (q == 1 && isfinite(b[i].feq)) v[n++] = b[i].feq;
+      if (q == 2 && b[i].has_sn) v[n++] = b[i].sn;
+      if (q == 3 && b[i].has_st) v[n++] = b[i].st;
+    }
+    if (!n) continue;
+    double lo = v[0], hi = v[0], sum = 0;
+    for (int i = 0; i < n; i++) lo = fmin(lo, v[i]), hi = fmax(hi, v[i]), sum += v[i];
+    const double mean = sum / n;
+    printf("    %-18s min %-12.6g mean %-12.6g max %-12.6g range %.2f %% of the mean (%d of %d "
+           "copies)\n", what[q], lo, mean, hi, mean != 0 ? 100 * (hi - lo) / fabs(mean) : 0.0,
+           n, k);
+  }
 }
 
 int cell_bench_main(int argc, char **argv)
 {
-  const char *only = NULL;
+  const char *only = NULL, *user[BENCH_MAX_USER];
+  int nuser = 0, spread = 1;
+  static const char usage[] = "usage: cellwork bench [--only hertz|compaction|pipeline|fine] "
+                              "[--spread K] [--set section.key=value ...]\n";
   for (int i = 0; i < argc; i++) {
-    if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
-    else {
-      fprintf(stderr, "usage: cellwork bench [--only hertz|compaction|pipeline|fine]\n");
+    if (!strcmp(argv[i], "--only") && i + 1 < argc) {
+      only = argv[++i];
+      if (strcmp(only, "hertz") && strcmp(only, "compaction") && strcmp(only, "pipeline") &&
+          strcmp(only, "fine")) {
+        fprintf(stderr, "cellwork bench: --only %s: no such group\n%s", only, usage);
+        return 2;
+      }
+    } else if (!strcmp(argv[i], "--spread") && i + 1 < argc) {
+      char *e;
+      long k = strtol(argv[++i], &e, 10);
+      if (*e || k < 1 || k > BENCH_MAX_SPREAD) {
+        fprintf(stderr, "cellwork bench: --spread %s: a number of copies from 1 to %d\n%s",
+                argv[i], BENCH_MAX_SPREAD, usage);
+        return 2;
+      }
+      spread = (int)k;
+    } else if (!strcmp(argv[i], "--set") && i + 1 < argc) {
+      const char *kv = argv[++i], *eq = strchr(kv, '=');
+      if (!eq || eq == kv || nuser >= BENCH_MAX_USER) {
+        fprintf(stderr, "cellwork bench: --set %s: %s\n%s", kv,
+                nuser >= BENCH_MAX_USER ? "too many (at most 8)" : "not section.key=value", usage);
+        return 2;
+      }
+      user[nuser++] = kv;
+    } else {
+      fputs(usage, stderr);
       return 2;
     }
   }
+  for (int u = 0; u < nuser && spread > 1; u++)
+    if (!strncmp(user[u], "solver.krylov_rtol=", 19)) {
+      fprintf(stderr, "cellwork bench: --spread perturbs solver.krylov_rtol itself; do not "
+                      "--set it\n");
+      return 2;
+    }
+  /* a --set the scene parser refuses (an unknown key, a bad value) is a usage error here,
+   * before any case runs: the user's sets alone on the scene of every group asked for (so
+   * that the parser's "--set:K" is the user's K-th) */
   char dir[] = "/tmp/cellwork-bench-XXXXXX";
   if (!mkdtemp(dir)) {
     perror("cellwork bench: mkdtemp");
@@ -209,21 +348,46 @@ int cell_bench_main(int argc, char **argv)
 #ifdef _OPENMP
   threads = omp_get_max_threads();
 #endif
+  for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
+    if (only && strcmp(only, groups[g].name)) continue;
+    cell_scene sc;
+    if (cell_scene_load(&sc, groups[g].cases[0].scene, nuser, (char **)user)) { /* it said why */
+      rmdir(dir);
+      return 2;
+    }
+  }
   printf("cellwork %s bench: every case is a full run; times in seconds; %d assembly "
          "thread%s (OMP_NUM_THREADS), the unit's factorization on one\n",
          CELLWORK_VERSION, threads, threads == 1 ? "" : "s");
+  for (int u = 0; u < nuser; u++)
+    printf("  --set %s on every case (the case names give the cases' own settings)\n", user[u]);
+  /* the spread's copies: the Krylov tolerance (and the tightest forcing term) moved by
+   * decades, which leaves the discretization alone and moves the damaging stages' paths
+   * as any change of round-off does (README, "Damaging paths are chaotic") */
+  static const char *const perturb[BENCH_MAX_SPREAD] = {
+      NULL, "solver.krylov_rtol=1e-11", "solver.krylov_rtol=1e-9", "solver.krylov_rtol=1e-12",
+      "solver.krylov_rtol=1e-8"};
   for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
     if (only && strcmp(only, groups[g].name)) continue;
     printf("\n== %s ==\n", groups[g].name);
     for (int i = 0; i < groups[g].n; i++) {
-      char out[512];
-      snprintf(out, sizeof out, "%s/%s-%d.h5", dir, groups[g].name, i);
-      double wall = 0;
-      long rss = 0;
-      int nn;
-      const double unit0 = case_unit(&groups[g].cases[i], &nn);
-      int rc = run_child(&groups[g].cases[i], out, &wall, &rss);
-      print_case(&groups[g].cases[i], out, rc, wall, rss, groups[g].hertz, unit0);
+      bench_stats bs[BENCH_MAX_SPREAD];
+      for (int k = 0; k < spread; k++) {
+        bench_run r;
+        build_run(&r, &groups[g].cases[i], user, nuser, perturb[k]);
+        char out[512];
+        if (k) snprintf(out, sizeof out, "%s/%s-%d-copy%d.h5", dir, groups[g].name, i, k);
+        else snprintf(out, sizeof out, "%s/%s-%d.h5", dir, groups[g].name, i);
+        double wall = 0;
+        long rss = 0;
+        int nn;
+        const double unit0 = case_unit(&r, &nn);
+        int rc = run_child(&r, out, &wall, &rss);
+        print_case(groups[g].cases[i].name, &r, out, rc, wall, rss, groups[g].hertz, unit0,
+                   &bs[k]);
+        fflush(stdout);
+      }
+      if (spread > 1) print_spread(bs, spread);
       fflush(stdout);
     }
   }

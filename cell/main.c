@@ -40,7 +40,7 @@ static int usage(FILE *f)
           "  cellwork history OUT.h5 STAGE --csv\n"
           "  cellwork profile OUT.h5 STAGE INCREMENT --plane top|side --csv\n"
           "  cellwork point [--help | options]\n"
-          "  cellwork bench [--only hertz|compaction|pipeline|fine]\n"
+          "  cellwork bench [--only hertz|compaction|pipeline|fine] [--spread K] [--set s.k=v ...]\n"
           "  cellwork uniformity OUT.h5 [STAGE]\n"
           "  cellwork report FILE.h5 ...\n"
           "  cellwork keys\n"

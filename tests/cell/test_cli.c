@@ -2173,6 +2173,34 @@ static void test_monitor_newton(void **state)
   cmd_free(&c);
 }
 
+/* `cellwork bench` refuses a bad group, spread or --set with exit 2, one line naming it on
+ * stderr and no case run (nothing on stdout): a typo in a lever must not cost a bench. */
+static void test_bench_usage(void **state)
+{
+  (void)state;
+  static const char *const bad[][4] = {
+      {"--only", "nope", NULL, NULL},          {"--spread", "0", NULL, NULL},
+      {"--spread", "6", NULL, NULL},           {"--spread", "2x", NULL, NULL},
+      {"--set", "nokey", NULL, NULL},          {"--set", "foo.bar=1", NULL, NULL},
+      {"--set", "solver.tol_force=-1", NULL, NULL},
+      {"--spread", "2", "--set", "solver.krylov_rtol=1e-9"},
+  };
+  static const char *const named[] = {"nope", "--spread 0", "--spread 6", "--spread 2x", "nokey",
+                                      "foo", "tol_force", "krylov_rtol"};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    cmd c;
+    cmd_init(&c);
+    cmd_args(&c, bin(), "bench", bad[i][0], bad[i][1], bad[i][2], bad[i][3], (char *)NULL);
+    c.timeout = 30;
+    cmd_run(&c);
+    expect_status(&c, 2);
+    expect(&c, out_of(&c)[0] == '\0', "nothing on stdout (no case ran)");
+    expect(&c, strstr(err_of(&c), named[i]) != NULL, "stderr names %s", named[i]);
+    finish(&c);
+    cmd_free(&c);
+  }
+}
+
 /* ---- main ------------------------------------------------------------------------------- */
 
 #define T(f) cmocka_unit_test_setup_teardown(f, setup, teardown)
@@ -2223,6 +2251,7 @@ int main(void)
       T(test_no_convergence),
       T(test_monitor_report),
       T(test_monitor_newton),
+      T(test_bench_usage),
       T(test_interrupt),
       T(test_out_paths),
       T(test_one_writer),
