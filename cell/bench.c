@@ -216,7 +216,7 @@ static void print_case(const char *name, const bench_run *c, const char *out, in
     }
     cell_record_free(&r);
   }
-  read_strengths(out, bs);
+  if (access(out, R_OK) == 0) read_strengths(out, bs); /* a run that failed may leave none */
 }
 
 /* The spread of a case's copies: min, mean and max of its Newton iterations and of its
