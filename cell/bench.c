@@ -70,8 +70,16 @@ static size_t key_len(const char *set)
   return e ? (size_t)(e - set) : strlen(set);
 }
 
+/* The spread's copies: the Krylov tolerance (and the tightest forcing term) moved by
+ * decades, which leaves the discretization alone and moves the damaging stages' paths as
+ * any change of round-off does (README, "Damaging paths are chaotic").  Copy 0 is the
+ * scene's own value (the key's default, 1e-10), and sets nothing. */
+static const char *const SPREAD_RTOL[BENCH_MAX_SPREAD] = {"1e-10", "1e-11", "1e-9", "1e-12",
+                                                          "1e-8"};
+
+/* copy: the spread's copy (0: none) */
 static void build_run(bench_run *r, const bench_case *c, const char *const *user, int nuser,
-                      const char *perturb)
+                      int copy)
 {
   r->scene = c->scene;
   r->n = 0;
@@ -85,8 +93,8 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
   }
   for (int u = 0; u < nuser; u++) r->sets[r->n++] = user[u];
   r->perturb[0] = 0;
-  if (perturb) {
-    snprintf(r->perturb, sizeof r->perturb, "%s", perturb);
+  if (copy > 0) {
+    snprintf(r->perturb, sizeof r->perturb, "solver.krylov_rtol=%s", SPREAD_RTOL[copy]);
     r->sets[r->n++] = r->perturb;
   }
 }
@@ -224,11 +232,10 @@ static void print_case(const char *name, const bench_run *c, const char *out, in
  * (their range also relative to the mean).  A lever is judged against this. */
 static void print_spread(const bench_stats *b, int k)
 {
-  static const char *const rtol[BENCH_MAX_SPREAD] = {"1e-10", "1e-11", "1e-9", "1e-12", "1e-8"};
   double v[BENCH_MAX_SPREAD];
   const char *what[4] = {"newton iterations", "f-eq", "SN", "ST"};
   printf("  spread over %d copies (solver.krylov_rtol", k);
-  for (int i = 0; i < k; i++) printf("%s %s", i ? "," : "", rtol[i]);
+  for (int i = 0; i < k; i++) printf("%s %s", i ? "," : "", SPREAD_RTOL[i]);
   printf("):\n");
   for (int q = 0; q < 4; q++) {
     int n = 0;
@@ -258,11 +265,6 @@ int cell_bench_main(int argc, char **argv)
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--only") && i + 1 < argc) {
       only = argv[++i];
-      if (strcmp(only, "hertz") && strcmp(only, "compaction") && strcmp(only, "pipeline") &&
-          strcmp(only, "fine")) {
-        fprintf(stderr, "cellwork bench: --only %s: no such group\n%s", only, usage);
-        return 2;
-      }
     } else if (!strcmp(argv[i], "--spread") && i + 1 < argc) {
       char *e;
       long k = strtol(argv[++i], &e, 10);
@@ -348,25 +350,26 @@ int cell_bench_main(int argc, char **argv)
 #ifdef _OPENMP
   threads = omp_get_max_threads();
 #endif
+  int asked = 0;
   for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
     if (only && strcmp(only, groups[g].name)) continue;
+    asked++;
     cell_scene sc;
     if (cell_scene_load(&sc, groups[g].cases[0].scene, nuser, (char **)user)) { /* it said why */
       rmdir(dir);
       return 2;
     }
   }
+  if (!asked) {
+    fprintf(stderr, "cellwork bench: --only %s: no such group\n%s", only, usage);
+    rmdir(dir);
+    return 2;
+  }
   printf("cellwork %s bench: every case is a full run; times in seconds; %d assembly "
          "thread%s (OMP_NUM_THREADS), the unit's factorization on one\n",
          CELLWORK_VERSION, threads, threads == 1 ? "" : "s");
   for (int u = 0; u < nuser; u++)
     printf("  --set %s on every case (the case names give the cases' own settings)\n", user[u]);
-  /* the spread's copies: the Krylov tolerance (and the tightest forcing term) moved by
-   * decades, which leaves the discretization alone and moves the damaging stages' paths
-   * as any change of round-off does (README, "Damaging paths are chaotic") */
-  static const char *const perturb[BENCH_MAX_SPREAD] = {
-      NULL, "solver.krylov_rtol=1e-11", "solver.krylov_rtol=1e-9", "solver.krylov_rtol=1e-12",
-      "solver.krylov_rtol=1e-8"};
   for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
     if (only && strcmp(only, groups[g].name)) continue;
     printf("\n== %s ==\n", groups[g].name);
@@ -374,7 +377,7 @@ int cell_bench_main(int argc, char **argv)
       bench_stats bs[BENCH_MAX_SPREAD];
       for (int k = 0; k < spread; k++) {
         bench_run r;
-        build_run(&r, &groups[g].cases[i], user, nuser, perturb[k]);
+        build_run(&r, &groups[g].cases[i], user, nuser, k);
         char out[512];
         if (k) snprintf(out, sizeof out, "%s/%s-%d-copy%d.h5", dir, groups[g].name, i, k);
         else snprintf(out, sizeof out, "%s/%s-%d.h5", dir, groups[g].name, i);
