@@ -12,11 +12,12 @@
  * ("factorization-equivalents") compare across meshes and across loads of a shared
  * machine, where seconds do not (issue 12).
  * `--set section.key=value` puts a lever on every case (a case's own value of that key gives
- * way); `--spread K` runs every case K times, the Krylov tolerance moved by decades, and
- * prints the spread of its Newton iterations, factorization-equivalents, SN and ST.  The
- * damaging stages' paths are chaotic (README, "Limits"): one run's iteration count moves by
- * 5-10 % and SN by about 1 % under such a change, so a lever is judged against the spread,
- * not against one run.
+ * way); `--spread K` runs every case K times, the Krylov tolerance moved by decades and the
+ * plastic step sizing by a percent or two (SPREAD below), and prints the spread of its
+ * Newton iterations, factorization-equivalents, SN and ST.  The damaging stages' paths are
+ * chaotic (README, "Limits"), and so is the count of compaction at N = 1080: one run's
+ * iteration count moves by 5-10 % and SN by about 1 % under such a change, so a lever is
+ * judged against the spread, not against one run.
  * A timing is never a test: this is the place for them.
  */
 #define _DEFAULT_SOURCE /* wait4 */
@@ -48,12 +49,12 @@ typedef struct {
 /* One run of a case: its scene and every --set it gets -- the case's own, the user's
  * (`cellwork bench --set`, for every case; a case's own value of the same key gives way)
  * and the spread's perturbation. */
-enum { BENCH_MAX_USER = 8, BENCH_MAX_SPREAD = 5, BENCH_MAX_SETS = 12 + BENCH_MAX_USER + 1 };
+enum { BENCH_MAX_USER = 8, BENCH_MAX_SPREAD = 5, BENCH_MAX_SETS = 12 + BENCH_MAX_USER + 2 };
 typedef struct {
   const char *scene;
   const char *sets[BENCH_MAX_SETS];
   int n;
-  char perturb[64];
+  char perturb[64], perturb_step[64]; /* the spread's --set of its copy */
 } bench_run;
 
 /* What one run measured, for the spread's summary. */
@@ -70,12 +71,25 @@ static size_t key_len(const char *set)
   return e ? (size_t)(e - set) : strlen(set);
 }
 
-/* The spread's copies: the Krylov tolerance (and the tightest forcing term) moved by
- * decades, which leaves the discretization alone and moves the damaging stages' paths as
- * any change of round-off does (README, "Damaging paths are chaotic").  Copy 0 is the
- * scene's own value (the key's default, 1e-10), and sets nothing. */
-static const char *const SPREAD_RTOL[BENCH_MAX_SPREAD] = {"1e-10", "1e-11", "1e-9", "1e-12",
-                                                          "1e-8"};
+/* The spread's copies.  Each moves the Krylov tolerance (and the tightest forcing term) by
+ * decades and the plastic step sizing (solver.step_plastic) by a percent or two.  Neither
+ * changes the discretization: the tolerance moves the damaging stages' paths as any change
+ * of round-off does (README, "Damaging paths are chaotic"), and the step sizing moves where
+ * the increments end, which the Krylov tolerance leaves alone in compaction (N = 360:
+ * 1338 / 1338 / 1339 iterations) while the contact onsets that the steps straddle decide
+ * its count (N = 1080 to RD 0.86: 1753 iterations with 5e-4, 1568-1610 with 1-2 % more or
+ * less; its step error, first order, moves by 1-2 % of 0.034 %).  Copy 0 is the scene's
+ * own values, and sets nothing. */
+static const struct {
+  const char *rtol;
+  double plastic; /* factor on the case's solver.step_plastic */
+} SPREAD[BENCH_MAX_SPREAD] = {
+    {"1e-10", 1}, {"1e-11", 1.01}, {"1e-9", 0.99}, {"1e-12", 1.02}, {"1e-8", 0.98}};
+
+static int is_key(const char *set, const char *key)
+{
+  return key_len(set) == strlen(key) && !strncmp(set, key, strlen(key));
+}
 
 /* copy: the spread's copy (0: none) */
 static void build_run(bench_run *r, const bench_case *c, const char *const *user, int nuser,
@@ -92,11 +106,22 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
     if (!overridden) r->sets[r->n++] = c->sets[i];
   }
   for (int u = 0; u < nuser; u++) r->sets[r->n++] = user[u];
-  r->perturb[0] = 0;
-  if (copy > 0) {
-    snprintf(r->perturb, sizeof r->perturb, "solver.krylov_rtol=%s", SPREAD_RTOL[copy]);
-    r->sets[r->n++] = r->perturb;
+  r->perturb[0] = r->perturb_step[0] = 0;
+  if (copy == 0) return;
+  snprintf(r->perturb, sizeof r->perturb, "solver.krylov_rtol=%s", SPREAD[copy].rtol);
+  /* the step sizing relative to the value the case runs with (its own, the user's or the
+   * default), which then gives way; off (0) stays off */
+  cell_scene sc;
+  if (!cell_scene_load(&sc, r->scene, r->n, (char **)r->sets) && sc.step_plastic > 0) {
+    int k = 0;
+    for (int i = 0; i < r->n; i++)
+      if (!is_key(r->sets[i], "solver.step_plastic")) r->sets[k++] = r->sets[i];
+    r->n = k;
+    snprintf(r->perturb_step, sizeof r->perturb_step, "solver.step_plastic=%.10g",
+             SPREAD[copy].plastic * sc.step_plastic);
+    r->sets[r->n++] = r->perturb_step;
   }
+  r->sets[r->n++] = r->perturb;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -190,8 +215,9 @@ static void print_case(const char *name, const bench_run *c, const char *out, in
   bs->ok = rc == 0;
   bs->wall = wall;
   bs->feq = unit > 0 ? wall / unit : NAN;
-  printf("\n%s%s%s  (exit %d, %d dofs, peak memory %.0f MB)\n", name, c->perturb[0] ? ", " : "",
-         c->perturb, rc, 2 * nnode, rss / 1024.0);
+  printf("\n%s%s%s%s%s  (exit %d, %d dofs, peak memory %.0f MB)\n", name,
+         c->perturb[0] ? ", " : "", c->perturb, c->perturb_step[0] ? ", " : "", c->perturb_step,
+         rc, 2 * nnode, rss / 1024.0);
   printf("  wall %.1f s = %.0f factorization-equivalents (one CHOLMOD factorization of the "
          "elastic tangent: %.2f ms; %.2f before the case, %.2f after%s)\n",
          wall, unit > 0 ? wall / unit : NAN, 1e3 * unit, 1e3 * unit0, 1e3 * unit1,
@@ -235,7 +261,9 @@ static void print_spread(const bench_stats *b, int k)
   double v[BENCH_MAX_SPREAD];
   const char *what[4] = {"newton iterations", "f-eq", "SN", "ST"};
   printf("  spread over %d copies (solver.krylov_rtol", k);
-  for (int i = 0; i < k; i++) printf("%s %s", i ? "," : "", SPREAD_RTOL[i]);
+  for (int i = 0; i < k; i++) printf("%s %s", i ? "," : "", SPREAD[i].rtol);
+  printf("; solver.step_plastic times");
+  for (int i = 0; i < k; i++) printf("%s %g", i ? "," : "", SPREAD[i].plastic);
   printf("):\n");
   for (int q = 0; q < 4; q++) {
     int n = 0;
