@@ -274,9 +274,15 @@ static const scene_key keys[NKEY] = {
   [K_TOGGLES] = {KI("solver", "max_toggles"), .def = "3", GE(1), AT(max_toggles),
                  .doc = "changes of one node's contact state in an increment before it is frozen "
                         "tied (an active set that would cycle)"},
-  [K_RELEASE] = {KD("solver", "tol_release"), .def = "1e-4", GT(0), AT(tol_release),
+  /* 1e-2, not 1e-4 (session 15, ensembles of three copies, solver.krylov_rtol and
+   * solver.step_plastic perturbed): the default life 6020 Newton iterations against 6758
+   * (probe-normal 3103 against 3848), SN 0.199764 against 0.199755; compaction at N = 1080
+   * to RD 0.86 1538 against 1656; at N = 360 / 120 to RD 0.90, five copies, 1302 / 882
+   * against 1315 / 875.  Every converged state is checked at 1e-8 either way. */
+  [K_RELEASE] = {KD("solver", "tol_release"), .def = "1e-2", GT(0), AT(tol_release),
                  .doc = "relative residual below which tied nodes with a tensile contact force "
-                        "are released (unilateral contact)"},
+                        "are released (unilateral contact); at or above solver.tol_force every "
+                        "converged state is checked too"},
   [K_KRYLOV_RTOL] = {KD("solver", "krylov_rtol"), .def = "1e-10", OPEN(0, 1), AT(krylov_rtol),
                      .doc = "GMRES tolerance on an earlier factorization, and the tightest "
                             "forcing term of the inexact Newton"},

@@ -286,7 +286,7 @@ static void test_defaults(void **state)
   EXPECT_D(step_deqps, 0);
   EXPECT_D(step_dD, 0.05);
   EXPECT_I(max_toggles, 3);
-  EXPECT_D(tol_release, 1e-4);
+  EXPECT_D(tol_release, 1e-2);
   EXPECT_D(krylov_rtol, 1e-10);
   EXPECT_I(max_backtracks, 4);
   EXPECT_D(stall_step, 0.125);
