@@ -21,7 +21,8 @@ typedef struct {
                              (Armijo), or makes it non-finite, is halved; without it only
                              an update that inverts an element is */
   int blowup_guard;       /* stop when the residual grows opts.blowup-fold */
-  int step_limit;         /* an update moving a node by more than half an element is
+  int step_limit;         /* an update moving a node by more than opts.update_limit half
+                             elements (update_limit_damage where the layer damages) is
                              shortened to that (without: only tracked for the mechanism) */
   int predictor_iterate;  /* the first update is the predictor's: the iterate before it
                              is neither released nor tested for convergence */

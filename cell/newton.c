@@ -291,16 +291,18 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     /* remember the point, the routing and the contact set the update starts from */
     remember_point(md, &from);
     merit_prev = merit;
-    /* an update that moves a node by more than half an element (a node held by nearly
-     * failed elements, a contact front) is shortened to that: the tangent says nothing
-     * reliable that far away */
+    /* an update that moves a node by more than opts.update_limit half elements
+     * (update_limit_damage in a damaging stage; a node held by nearly failed elements, a
+     * contact front) is shortened to that: the tangent says nothing reliable that far
+     * away.  The mechanism test counts in half elements */
     const double dlim = cell_model_half_element(md);
     int moved;
     const double dmax = track_update(md, dlim, o->mechanism_reach, res, &moved);
     if (md->damage_on && res->hits >= o->mechanism_hits &&
         cell_model_held_by_damage(md, res->node, o->mechanism_D))
       return finish(res, CELL_NEWTON_MECHANISM, o);
-    s = pr->step_limit && dmax > dlim ? dlim / dmax : 1;
+    const double lim = (md->damage_on ? o->update_limit_damage : o->update_limit) * dlim;
+    s = pr->step_limit && dmax > lim ? lim / dmax : 1;
     have_dir = 1;
     cell_con_advance(c, md, &w);
     for (int d = 0; d < md->ndof; d++)

@@ -45,6 +45,20 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
        * G = 0.0006: 203 against 113) */
       .mechanism_hits = 3,
       .mechanism_reach = 10,
+      /* an eighth of an element (0.25 half elements), not half, where nothing damages
+       * (session 15; compaction, ensembles whose copies move solver.step_plastic by 1 %):
+       * N = 1080 to RD 0.86, three copies, 1288 Newton iterations on the mean with 0.25,
+       * about 1360 with 0.125, 1448 with 0.5, 1538 with 1 (the half element before) and
+       * 1768 with 3; to RD 0.90 2099 / 2137 / 2060 against 2381 / 2390 / 2411.  N = 360 /
+       * 120 to RD 0.90, five copies: 1307 / 885 against 1302 / 882, inside their 4 %
+       * ranges.  It shortens the first updates of an increment that ties a node, which
+       * throw the nodes under the contact front, at the layer's inner boundary, several
+       * half elements: the tangent of that iterate does not hold so far.  In a damaging
+       * stage the long updates are the crack tip's, and a short limit holds the crack
+       * back: 0.25 there too took the default life 7682 iterations on the mean of three
+       * copies (probe-normal 4095-5559) against 6020 (3009-3179) */
+      .update_limit = 0.25,
+      .update_limit_damage = 1,
       /* the last increment scaled by dl / its growth: never more than doubled, never
        * below a tenth (the growth of a nearly arrested crack is tiny) */
       .process_ratio_min = 0.1,

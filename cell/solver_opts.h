@@ -39,6 +39,9 @@ typedef struct {
                              node no longer (the mechanism test and the crack-tip remedy) */
   int mechanism_hits;     /* consecutive far updates of one node that make a mechanism */
   int mechanism_reach;    /* ... far: beyond this many half elements */
+  double update_limit;    /* position control: an update moving a node by more than this
+                             many half elements is shortened to that ... */
+  double update_limit_damage; /* ... this many in a stage with damage */
   double process_ratio_min, process_ratio_max; /* fracture-process predictor: the last
                                   increment scaled by dl / its growth, clamped to these */
   double process_nudge;   /* ... without a usable last increment: the plane moves this

@@ -2140,15 +2140,17 @@ static void test_monitor_newton(void **state)
         if (!strcmp(led, "update") && it != 0 && it != prev_it + 1) bad++;
         if (!strcmp(led, "update") && it > 0) {
           /* the update's largest nodal move in half elements: a full update moved no node
-           * by more than half an element; a shortened one is cut to exactly that (position
-           * control, this run's only constraint) */
+           * by more than the limit; a shortened one is cut to exactly that (position
+           * control, this run's only constraint).  lim: update_limit of solver_opts.c
+           * (compaction has no damage) */
+          const double lim = 0.25;
           double s, reach;
           int node;
           const char *ps = strstr(line, " s "), *pd = strstr(line, "  du ");
           if (!ps || !pd || sscanf(ps, " s %lf", &s) != 1 ||
               sscanf(pd, "  du %lf h/2 node %d", &reach, &node) != 2 || node < 0)
             bad++;
-          else if (s >= 1 ? reach > 1.005 : fabs(s - 1 / reach) > 6e-4)
+          else if (s >= 1 ? reach > 1.005 * lim : fabs(s - lim / reach) > 6e-4)
             bad++;
         }
         prev_it = last_it = it;
