@@ -188,7 +188,8 @@ regress-update: deps
 
 # ---- bench -------------------------------------------------------------------------
 # BENCH=hertz|compaction|pipeline|fine runs one group only; BENCH_ARGS are passed on
-# (--spread K: every case K times with the Krylov tolerance moved, and their spread;
+# (--spread K: every case K times with the Krylov tolerance and solver.step_plastic moved,
+# and their spread;
 # --set section.key=value: a lever on every case)
 bench: deps
 	$(MAKE) $(BIN)

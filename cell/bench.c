@@ -86,9 +86,10 @@ static const struct {
 } SPREAD[BENCH_MAX_SPREAD] = {
     {"1e-10", 1}, {"1e-11", 1.01}, {"1e-9", 0.99}, {"1e-12", 1.02}, {"1e-8", 0.98}};
 
-static int is_key(const char *set, const char *key)
+/* a and b ("section.key=value", or a bare key) name the same key */
+static int same_key(const char *a, const char *b)
 {
-  return key_len(set) == strlen(key) && !strncmp(set, key, strlen(key));
+  return key_len(a) == key_len(b) && !strncmp(a, b, key_len(a));
 }
 
 /* copy: the spread's copy (0: none) */
@@ -99,10 +100,7 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
   r->n = 0;
   for (int i = 0; i < 12 && c->sets[i]; i++) {
     int overridden = 0;
-    for (int u = 0; u < nuser; u++)
-      if (key_len(user[u]) == key_len(c->sets[i]) &&
-          !strncmp(user[u], c->sets[i], key_len(c->sets[i])))
-        overridden = 1;
+    for (int u = 0; u < nuser; u++) overridden |= same_key(user[u], c->sets[i]);
     if (!overridden) r->sets[r->n++] = c->sets[i];
   }
   for (int u = 0; u < nuser; u++) r->sets[r->n++] = user[u];
@@ -115,7 +113,7 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
   if (!cell_scene_load(&sc, r->scene, r->n, (char **)r->sets) && sc.step_plastic > 0) {
     int k = 0;
     for (int i = 0; i < r->n; i++)
-      if (!is_key(r->sets[i], "solver.step_plastic")) r->sets[k++] = r->sets[i];
+      if (!same_key(r->sets[i], "solver.step_plastic")) r->sets[k++] = r->sets[i];
     r->n = k;
     snprintf(r->perturb_step, sizeof r->perturb_step, "solver.step_plastic=%.10g",
              SPREAD[copy].plastic * sc.step_plastic);
@@ -316,7 +314,7 @@ int cell_bench_main(int argc, char **argv)
     }
   }
   for (int u = 0; u < nuser && spread > 1; u++)
-    if (!strncmp(user[u], "solver.krylov_rtol=", 19)) {
+    if (same_key(user[u], "solver.krylov_rtol")) {
       fprintf(stderr, "cellwork bench: --spread perturbs solver.krylov_rtol itself; do not "
                       "--set it\n");
       return 2;

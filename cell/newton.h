@@ -85,7 +85,7 @@ typedef struct cell_newton_iterate {
   int plastic;             /* Gauss points flowing plastically from the committed state */
   int node;                /* node of the largest residual, -1: a plane equation */
   double reach;            /* an update's largest nodal component over half an element,
-                              before the half-element limit shortened it (0: none) */
+                              before the update limit shortened it (0: none) */
   int moved;               /* ... and its node (-1: none) */
 } cell_newton_iterate;
 
