@@ -115,6 +115,17 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .stuck_tol = 1e-14,
       .max_arc_fallbacks = sc->arc_fallbacks,
       .stall_step = sc->stall_step,
+      /* half the stage's step, not all of it (session 16).  After a jump the new crack
+       * tip is loaded at once: in most restarts of the default probe-normal the stage's
+       * step failed at the iteration limit, then half of it too (25 iterations each).
+       * Probe-normal from the default's ejected state, ten copies whose probe.step moves
+       * by up to 3 %: 2852 Newton iterations on the mean with 0.5 (median 2756, 2350 to
+       * 4039) against 3587 with 1 (median 3168, 2386 to 5707); crack-tip failures 1.7
+       * per copy against 3.0; SN 0.19782 +- 0.81 % against 0.19802 +- 0.70 %.  Five copies
+       * each, 0.25 took 2888 and 0.125 2922 with more crack-tip failures (4.0 and 3.0).
+       * Never coarser than before: where the whole step passed, the restart now tries
+       * half of it; where the whole step failed, the next trial is the one it was cut to */
+      .restart_step = 0.5,
       .max_crack_jumps = sc->crack_jumps,
       /* the jump's viscous damage: time mu = 1, first pseudo-time step mu/8 (the damage
        * lags, the softening that stalled the rate-independent step is eight times

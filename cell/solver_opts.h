@@ -92,6 +92,8 @@ typedef struct {
   /* stall remedies (remedy.c) */
   double stall_step;      /* scene: a damaging stage stalls below this fraction of the
                              stage's step */
+  double restart_step;    /* after a crack jump or a crack-tip failure, displacement
+                             control goes on with this fraction of the stage's step */
   int max_crack_jumps;    /* scene: crack jumps resolved by relaxation per stage */
   double relax_viscosity; /* the jump's viscous damage: time mu */
   double relax_first;     /* first relaxation step, relative to mu */

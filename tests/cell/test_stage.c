@@ -241,6 +241,11 @@ typedef struct {
    * followed at once by a remedy (its relaxation increments, a jump, a crack tip) or
    * the end; whether the last event was such a cut */
   int jumps_since, running_cuts, running_missed, running_pending;
+  /* the restart after a crack jump or a crack-tip failure in displacement control
+   * (control_disp.c, solver_opts.c: restart_step): the travel its first trial should
+   * have, and the first trials that had it and that did not */
+  double restart_size;
+  int restart_pending, restarts_ok, restarts_bad;
 } tally;
 
 static void count_event(void *ctx, const cell_step_event *ev)
@@ -251,6 +256,19 @@ static void count_event(void *ctx, const cell_step_event *ev)
     if (ev->kind != CELL_EVENT_RELAX && ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
       t->running_missed++;
   }
+  if (t->restart_pending) {
+    t->restart_pending = 0;
+    const int trial = ev->kind == CELL_EVENT_ACCEPT || ev->kind == CELL_EVENT_LANDED ||
+                      ev->kind == CELL_EVENT_OVERSHOOT || ev->kind == CELL_EVENT_REJECT ||
+                      ev->kind == CELL_EVENT_CUT;
+    if (trial && !ev->arc) {
+      if (fabs(ev->size - t->restart_size) <= 1e-12 * t->restart_size) t->restarts_ok++;
+      else t->restarts_bad++;
+    }
+  }
+  if (ev->kind == CELL_EVENT_REMEDY && !ev->arc &&
+      (!strncmp(ev->what, "crack-jump", 10) || !strcmp(ev->what, "crack-tip")))
+    t->restart_pending = 1;
   if (ev->kind == CELL_EVENT_REMEDY && !strncmp(ev->what, "crack-jump", 10)) t->jumps_since++;
   if ((ev->kind == CELL_EVENT_ACCEPT || ev->kind == CELL_EVENT_LANDED) && !ev->arc)
     t->jumps_since = 0;
@@ -298,7 +316,8 @@ static void dep_event(void *ctx, const cell_step_event *ev)
  * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip)
  * and a running crack (G = 0.002 with the jumps): every increment, cut and switch the
  * stage counts is one monitor event, and one END per stage. */
-static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int running[2])
+static void account_life(double G, int crack_jumps, double restart_step, int total[CELL_COUNT_N],
+                         int running[2], int restarts[2])
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -319,9 +338,10 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int
     if (ids[i] == CELL_STAGE_PROBE_TRANSVERSE) assert_int_equal(cell_model_load(md, &ejected), 0);
     cell_stage_def d;
     assert_int_equal(cell_stage_define(&s, ids[i], &d), 0);
+    if (restart_step > 0) d.step_opts.restart_step = restart_step;
     cell_stage_record r;
     assert_int_equal(cell_record_init(&r, ids[i], m->n_arc), 0);
-    tally t = {0};
+    tally t = {.restart_size = d.step * fmax(d.step_opts.restart_step, d.step_opts.stall_step)};
     const cell_stage_hooks hk = {.monitor = count_event, .mctx = &t};
     assert_int_equal(cell_stage_run(md, &d, &hk, &r), 0);
     if (!(t.accept + t.relax == r.increments && t.cut == r.cuts && t.end == 1 &&
@@ -350,6 +370,8 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int
       fail();
     }
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
+    restarts[0] += t.restarts_ok;
+    restarts[1] += t.restarts_bad;
     if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
       running[0] += t.running_cuts;
       running[1] += t.running_missed;
@@ -365,13 +387,20 @@ static void account_life(double G, int crack_jumps, int total[CELL_COUNT_N], int
 static void test_monitor_account(void **state)
 {
   (void)state;
-  int total[CELL_COUNT_N] = {0}, running[2] = {0};
-  account_life(0.006, 200, total, running);
-  account_life(0.002, 0, total, running);
-  /* G = 0.002 with crack jumps: its probes' cracks run, jump after jump (12 cuts of a
-   * running crack measured) */
-  account_life(0.002, 200, total, running);
+  int total[CELL_COUNT_N] = {0}, running[2] = {0}, restarts[2] = {0};
+  account_life(0.006, 200, 0, total, running, restarts);
+  account_life(0.002, 0, 0, total, running, restarts);
+  /* G = 0.002 with crack jumps, restarting with the stage's whole step (restart_step 1,
+   * the default before session 16): its probes' cracks run, jump after jump (12 cuts of
+   * a running crack measured).  With the default half step the restarts pass and no
+   * crack runs at N = 24 */
+  account_life(0.002, 200, 1, total, running, restarts);
   print_message("running crack: %d cuts, %d not followed by a remedy\n", running[0], running[1]);
+  print_message("restarts after a jump or a crack tip: %d at restart_step, %d not\n",
+                restarts[0], restarts[1]);
+  /* every restart's first trial has restart_step of the stage's step */
+  assert_true(restarts[0] > 0);
+  assert_int_equal(restarts[1], 0);
   /* a failed trial of a probe's running crack is a stall at once: the next event is a
    * remedy */
   assert_true(running[0] > 0);
