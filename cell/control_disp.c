@@ -204,7 +204,8 @@ void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step)
 void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
 {
   /* on from the new state (a crack jump or a failed element) with a fraction of the
-   * stage's step (solver_opts.c: restart_step); no aiming across it */
+   * stage's step (solver_opts.c: restart_step), never below the stall step (a restart
+   * that began stalled would jump again at its first failure); no aiming across it */
   dc->h = dc->h0 * fmax(S->so->restart_step, S->so->stall_step);
   dc->phi_prev = dc->phi_c = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;

@@ -123,8 +123,9 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
        * 4039) against 3587 with 1 (median 3168, 2386 to 5707); crack-tip failures 1.7
        * per copy against 3.0; SN 0.19782 +- 0.81 % against 0.19802 +- 0.70 %.  Five copies
        * each, 0.25 took 2888 and 0.125 2922 with more crack-tip failures (4.0 and 3.0).
-       * Never coarser than before: where the whole step passed, the restart now tries
-       * half of it; where the whole step failed, the next trial is the one it was cut to */
+       * Never coarser than before (with the default step_cut 0.5): where the whole step
+       * passed, the restart now tries half of it; where it failed, the next trial is the
+       * one it was cut to */
       .restart_step = 0.5,
       .max_crack_jumps = sc->crack_jumps,
       /* the jump's viscous damage: time mu = 1, first pseudo-time step mu/8 (the damage
