@@ -228,10 +228,18 @@ static const scene_key keys[NKEY] = {
               .doc = "viscous regularization time mu (pseudo-time); 0 = off"},
 
   /* [solver] */
-  [K_TOL_FORCE] = {KD("solver", "tol_force"), .def = "1e-8", OPEN(0, 1), AT(tol_force),
+  /* tol_force: the largest nodal residual over the largest nodal force (newton.c).  1e-5,
+   * not 1e-8 (session 17): Fy at RD 0.90 moves by 2.4e-8 (N = 360) and 1.6e-8 (N = 120)
+   * relative, four orders below its step error (3.4e-4), and compaction takes 18-20 %
+   * fewer Newton iterations (N = 360: 1083 against 1315; N = 1080: 1876 against 2099).
+   * The default life, five copies (bench --spread 5): 4586 iterations on the mean against
+   * 5501; SN 0.19691 against 0.19753 (ranges 1.6 %), ST 0.12810 against 0.12809,
+   * springback 0.01149-0.01151 in both.  The last one or two iterations of a converging
+   * increment are quadratic: what a tighter tolerance buys is rounding-level */
+  [K_TOL_FORCE] = {KD("solver", "tol_force"), .def = "1e-5", OPEN(0, 1), AT(tol_force),
                    .doc = "Newton: |residual| <= tol_force * reaction scale"},
   [K_TOL_DISP] = {KD("solver", "tol_disp"), .def = "1e-10", OPEN(0, 1), AT(tol_disp),
-                  .doc = "Newton: and |du| <= tol_disp * R"},
+                  .doc = "a penetration below tol_disp * R is not acted on (no tie)"},
   [K_MAX_IT] = {KI("solver", "max_iterations"), .def = "25", GE(1), AT(max_iterations),
                 .doc = "Newton iterations before an increment is cut, counted from the last "
                        "release of tied nodes (at most 4 times this in all)"},

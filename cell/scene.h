@@ -68,7 +68,7 @@ typedef struct {
 
   /* [solver] */
   double tol_force;       /* Newton: |residual| <= tol_force * (reaction scale) */
-  double tol_disp;        /* and |du| <= tol_disp * R */
+  double tol_disp;        /* a penetration below tol_disp * R is not acted on */
   int max_iterations;     /* Newton iterations before a step is cut */
   int target_iterations;  /* step grows when fewer were needed */
   double step_growth;     /* growth factor on easy convergence */

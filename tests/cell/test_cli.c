@@ -1363,7 +1363,9 @@ static void expect_finite_file(const char *file)
 /* Newton allowed two iterations and the step two halvings cannot converge: the first
  * stage stops at once (exit 3) with its diagnosis on stderr (the minimum step, and why
  * Newton failed there: the iteration limit), and the file is complete, holding the
- * initial state (increment 0) as the last converged one.  A restart whose second stage
+ * initial state (increment 0) as the last converged one.  The tolerance is the one the
+ * scene was found with (1e-8, the default until session 17; with 1e-5 fourteen increments
+ * converge in two iterations before the stop), as in the golden case "stuck".  A restart whose second stage
  * hits the increment guard keeps the copied compaction and the two converged unloading
  * increments. */
 static void test_no_convergence(void **state)
@@ -1375,7 +1377,8 @@ static void test_no_convergence(void **state)
   cmd_init(&c);
   cmd_args(&c, bin(), "run", MINIMAL, "-o", out, TINY_SETS, "--set",
            "run.stages=compaction unloading", "--set", "solver.max_iterations=2", "--set",
-           "solver.target_iterations=1", "--set", "solver.min_step=0.25", (char *)NULL);
+           "solver.target_iterations=1", "--set", "solver.min_step=0.25", "--set",
+           "solver.tol_force=1e-8", (char *)NULL);
   c.timeout = 30;
   cmd_run(&c);
   expect_status(&c, CELL_EXIT_STOPPED);
@@ -2105,9 +2108,10 @@ static void test_monitor_report(void **state)
 
 /* --monitor=newton: the step decisions and, before each, one line per Newton iterate.  Each
  * Newton solve starts at iteration 0; an accepted increment's last iterate is converged
- * (|r| at most tol_force = 1e-8) and its iteration number is the accept line's count; a
- * release or backtrack line adds no iteration (the same number as the line before it); an
- * update line names its largest nodal move in half elements, consistent with its length. */
+ * (|r| at most the default solver.tol_force, 1e-5 in cell/scene.c) and its iteration number
+ * is the accept line's count; a release or backtrack line adds no iteration (the same
+ * number as the line before it); an update line names its largest nodal move in half
+ * elements, consistent with its length. */
 static void test_monitor_newton(void **state)
 {
   tcase *t = *state;
@@ -2163,7 +2167,7 @@ static void test_monitor_newton(void **state)
       while (p && p > line && p[-1] == ' ') p--;
       while (p && p > line && p[-1] >= '0' && p[-1] <= '9') p--;
       if (p) its = atoi(p);
-      if (!(last_r <= 1e-8) || its != last_it) bad++;
+      if (!(last_r <= 1e-5) || its != last_it) bad++;
       last_it = -1, last_r = INFINITY;
     }
     l += n + (e ? 1 : 0);

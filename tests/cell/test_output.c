@@ -628,7 +628,7 @@ static void test_info_json(void **state)
       "assert sc['geometry']['hoop_elements'] == 2\n"
       "assert sc['geometry']['kind'] == 'plane_strain'\n"
       "assert sc['material']['nu'] == 0.3\n"
-      "assert sc['solver']['tol_force'] == 1e-8\n"
+      "assert sc['solver']['tol_force'] == 1e-5\n"
       "assert sc['compaction']['profiles_at'] == ''\n"
       "assert sc['compaction']['contact_radius'] == 'none'\n"
       "assert sc['run']['stages'].startswith('compaction unloading')\n"

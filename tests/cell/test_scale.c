@@ -38,7 +38,7 @@ const char *__lsan_default_suppressions(void) { return "leak:recombineIntoQuads\
  * |r| <= tol_force x the force scale, and the result by up to about that.  Measured over
  * both kinds at N = 12 and 24: 5.4e-13 (plane strain, N = 12, unloading at R = 1e-3, one
  * increment taking one iteration more), else at most 8e-14 (3e-14 in compaction).  With
- * the default tol_force = 1e-8 unloading differed by up to 6.8e-9. */
+ * tol_force = 1e-8 (the default before session 17) unloading differed by up to 6.8e-9. */
 #define TOL_FORCE "solver.tol_force=1e-11"
 #define DECIMAL_TOL 1e-11
 

@@ -271,7 +271,7 @@ static void test_defaults(void **state)
   EXPECT_I(length_thickness, 1);
   EXPECT_D(dmax, 0.99);
   EXPECT_D(viscosity, 0);
-  EXPECT_D(tol_force, 1e-8);
+  EXPECT_D(tol_force, 1e-5);
   EXPECT_D(tol_disp, 1e-10);
   EXPECT_I(max_iterations, 25);
   EXPECT_I(target_iterations, 12);

@@ -315,12 +315,15 @@ static void dep_event(void *ctx, const cell_step_event *ev)
  * its return to displacement control and crack-tip failures (G = 0.006 with the crack
  * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip)
  * and a running crack (G = 0.002 with the jumps): every increment, cut and switch the
- * stage counts is one monitor event, and one END per stage. */
+ * stage counts is one monitor event, and one END per stage.  The lives were found with
+ * solver.tol_force 1e-8 (the default until session 17) and keep it: where Newton may stop
+ * decides the path, and with 1e-5 the third life's crack no longer ran. */
 static void account_life(double G, int crack_jumps, double restart_step, int total[CELL_COUNT_N],
                          int running[2], int restarts[2])
 {
   cell_scene s;
   cell_scene_defaults(&s);
+  s.tol_force = 1e-8;
   s.hoop_elements = 24;
   s.G_over = G;
   s.crack_jumps = crack_jumps;
