@@ -230,12 +230,14 @@ static const scene_key keys[NKEY] = {
   /* [solver] */
   /* tol_force: the largest nodal residual over the largest nodal force (newton.c).  1e-5,
    * not 1e-8 (session 17): Fy at RD 0.90 moves by 2.4e-8 (N = 360) and 1.6e-8 (N = 120)
-   * relative, four orders below its step error (3.4e-4), and compaction takes 18-20 %
-   * fewer Newton iterations (N = 360: 1083 against 1315; N = 1080: 1876 against 2099).
-   * The default life, five copies (bench --spread 5): 4586 iterations on the mean against
-   * 5501; SN 0.19691 against 0.19753 (ranges 1.6 %), ST 0.12810 against 0.12809,
-   * springback 0.01149-0.01151 in both.  The last one or two iterations of a converging
-   * increment are quadratic: what a tighter tolerance buys is rounding-level */
+   * relative, four orders below its step error (3.4e-4), and compaction takes 11-20 %
+   * fewer Newton iterations (N = 120 / 360 / 1080: 705 / 1083 / 1876 against 885 / 1315 /
+   * 2099).  The default life, five copies (bench --spread 5): 4586 iterations on the mean
+   * against 5501; SN 0.19691 against 0.19753 (ranges 1.6 and 3.4 %), ST 0.12810 against
+   * 0.12809, springback 0.01148-0.01151 in both.  The last one or two iterations of a
+   * converging increment are quadratic: what a tighter tolerance buys is rounding-level.
+   * Scenes whose steps are sized by Newton's iteration count keep 1e-8 (the contact
+   * validation, studies/contact-validation*.ini) */
   [K_TOL_FORCE] = {KD("solver", "tol_force"), .def = "1e-5", OPEN(0, 1), AT(tol_force),
                    .doc = "Newton: |residual| <= tol_force * reaction scale"},
   [K_TOL_DISP] = {KD("solver", "tol_disp"), .def = "1e-10", OPEN(0, 1), AT(tol_disp),

@@ -1365,9 +1365,9 @@ static void expect_finite_file(const char *file)
  * Newton failed there: the iteration limit), and the file is complete, holding the
  * initial state (increment 0) as the last converged one.  The tolerance is the one the
  * scene was found with (1e-8, the default until session 17; with 1e-5 fourteen increments
- * converge in two iterations before the stop), as in the golden case "stuck".  A restart whose second stage
- * hits the increment guard keeps the copied compaction and the two converged unloading
- * increments. */
+ * converge in two iterations before the stop), as in the golden case "stuck".  A restart
+ * whose second stage hits the increment guard keeps the copied compaction and the two
+ * converged unloading increments. */
 static void test_no_convergence(void **state)
 {
   tcase *t = *state;
