@@ -127,6 +127,14 @@ int cell_model_build_pattern(cell_model *md)
   for (int c = 0; c < neq; c++) md->diag[c] = find_pos(md, c, c);
   CW_CALLOC(md->epos, 64 * m->nelem);
   CW_CALLOC(md->eK, 64 * m->nelem);
+  CW_CALLOC(md->etan, m->nelem);
+  CW_CALLOC(md->eref, m->nelem);
+  for (int e = 0; e < m->nelem; e++) {
+    double X[8];
+    for (int I = 0; I < 4; I++)
+      for (int c = 0; c < 2; c++) X[2 * I + c] = m->X[2 * m->conn[4 * e + I] + c];
+    cell_element_reference(md->kind, X, md->eref + e); /* a broken element: ok = 0 */
+  }
   CW_CALLOC(md->ef, 8 * m->nelem);
   CW_CALLOC(md->eupl, 9 * m->nelem);
   CW_CALLOC(md->esf, m->nelem);
@@ -184,79 +192,58 @@ int cell_model_plane_live(const cell_model *md, int p)
   return 0;
 }
 
-int cell_model_assemble(cell_model *md, int tangent)
+/* The element context of an assembly of md (mat, in.damage, in.length and upl are the
+ * element's own, set in the loops). */
+static cell_elem_ctx elem_ctx(const cell_model *md, int tangent)
 {
-  double t0 = cell_clock();
-  const cell_mesh *m = md->m;
-  memset(md->fint, 0, md->ndof * sizeof(double));
-  memset(md->rhs, 0, md->neq * sizeof(double));
-  if (tangent) memset(md->Ax, 0, md->nnz * sizeof(double));
-  md->step_factor = 1;
-  md->upl_sum = 0;
-  const int pending = tangent && md->npend > 0;
-  if (pending) memset(md->rpend, 0, md->neq * sizeof(double));
-  if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
   cell_elem_ctx ec = {.kind = md->kind, .fbar = 1, .element_damage = !md->sc->damage_point};
   ec.in.tangent = tangent;
-  ec.in.dt = 0;
+  ec.in.dt = md->dt;
   ec.in.step_deqps = md->sc->step_deqps;
   ec.in.step_dD = md->sc->step_dD;
-  /* Two passes.  The elements, each alone (its points' trial states and stresses are its
-   * own), on every core: the element and material work is about 85 % of an assembly (perf,
-   * default compaction).  Then the scatter into the global arrays, serially in element
-   * order, so that every sum is formed in the same order as by one thread: results do not
-   * depend on the number of threads.  Dynamic chunks: on a shared machine one core may be
-   * busy with another job, and the other thread then takes more of the elements. */
-  const int nel = m->nelem;
-  const int want_upl = md->track_upl;
-#pragma omp parallel for schedule(dynamic, 16) firstprivate(ec)
-  for (int e = 0; e < nel; e++) {
+  return ec;
+}
+
+static void elem_disp(const cell_model *md, int e, double ue[8])
+{
+  const int *cn = md->m->conn + 4 * e;
+  for (int I = 0; I < 4; I++)
+    for (int c = 0; c < 2; c++) ue[2 * I + c] = md->ut[2 * cn[I] + c];
+}
+
+static void elem_dofs(const cell_model *md, int e, int dofs[8])
+{
+  const int *cn = md->m->conn + 4 * e;
+  for (int I = 0; I < 4; I++)
+    for (int c = 0; c < 2; c++) dofs[2 * I + c] = 2 * cn[I] + c;
+}
+
+/* The tangent's part of the scatter: the pending ties' response, the matrix, the
+ * fracture process's gradient, and the unit diagonals of the equations that are not
+ * live.  The identity is scaled like the stiffness (E per unit thickness in plane strain,
+ * E R in axisymmetry: 1 at R = 1): GMRES preconditioned by the factorization of an
+ * earlier tangent, whose tied nodes differ, then sees the same system at any R; with a
+ * plain 1 the axisymmetric iterates at R = 1024 differed from R = 1 from the second
+ * Newton iteration on (plane strain, whose stiffness does not scale, was bitwise the
+ * same). */
+static void scatter_tangent(cell_model *md)
+{
+  const cell_mesh *m = md->m;
+  memset(md->Ax, 0, md->nnz * sizeof(double));
+  const int pending = md->npend > 0;
+  if (pending) memset(md->rpend, 0, md->neq * sizeof(double));
+  const int want_upl = md->track_upl && md->damage_on;
+  if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
+  for (int e = 0; e < m->nelem; e++) {
     if (md->efailed[e]) continue;
-    const int *cn = m->conn + 4 * e;
-    double X[8], ue[8];
-    for (int I = 0; I < 4; I++)
-      for (int c = 0; c < 2; c++) {
-        X[2 * I + c] = m->X[2 * cn[I] + c];
-        ue[2 * I + c] = md->ut[2 * cn[I] + c];
-      }
-    int layer = m->eset[e] == CELL_SET_LAYER;
-    ec.mat = layer ? &md->mat_layer : &md->mat;
-    ec.in.damage = layer && md->damage_on;
-    double *upl = md->eupl + 9 * e;
-    memset(upl, 0, 9 * sizeof(double));
-    ec.upl = want_upl && ec.in.damage ? upl : NULL;
-    ec.in.length = md->lchar[e];
-    ec.in.dt = md->dt;
-    md->erc[e] = cell_element(&ec, X, ue, md->gp + 4 * e, md->gpt + 4 * e, md->ef + 8 * e,
-                              tangent ? md->eK + 64 * e : NULL,
-                              (double(*)[4])(md->sigt + 16 * e), md->esf + e);
-  }
-  int status = 0;
-  for (int e = 0; e < nel; e++) {
-    if (md->efailed[e]) continue;
-    if (md->erc[e] != CELL_ELEM_OK) {
-      status = CELL_ASSEMBLY_DOMAIN;
-      break;
-    }
-    const int *cn = m->conn + 4 * e;
-    const double *fe = md->ef + 8 * e, *Ke = md->eK + 64 * e, *upl = md->eupl + 9 * e;
+    const double *Ke = md->eK + 64 * e, *upl = md->eupl + 9 * e;
     int dofs[8];
-    for (int I = 0; I < 4; I++)
-      for (int c = 0; c < 2; c++) dofs[2 * I + c] = 2 * cn[I] + c;
-    if (md->esf[e] < md->step_factor) md->step_factor = md->esf[e];
-    if (want_upl && m->eset[e] == CELL_SET_LAYER && md->damage_on) {
-      md->upl_sum += upl[8];
+    elem_dofs(md, e, dofs);
+    if (want_upl && m->eset[e] == CELL_SET_LAYER)
       for (int i = 0; i < 8; i++) {
         int r = md->route[dofs[i]];
         if (r >= 0) md->gupl[r] += upl[i];
       }
-    }
-    for (int i = 0; i < 8; i++) {
-      md->fint[dofs[i]] += fe[i];
-      int r = md->route[dofs[i]];
-      if (r >= 0) md->rhs[r] += fe[i];
-    }
-    if (!tangent) continue;
     if (pending)
       for (int j = 0; j < 8; j++) {
         const double pj = md->pend[dofs[j]];
@@ -278,35 +265,118 @@ int cell_model_assemble(cell_model *md, int tangent)
       }
     }
   }
-  /* identity rows of the equations that are not live; the prescribed force of a live
-   * force-controlled plane (compressive positive: r_p = sum f_int + F).  The identity is
-   * scaled like the stiffness (E per unit thickness in plane strain, E R in axisymmetry:
-   * 1 at R = 1): GMRES preconditioned by the factorization of an earlier tangent, whose
-   * tied nodes differ, then sees the same system at any R; with a plain 1 the
-   * axisymmetric iterates at R = 1024 differed from R = 1 from the second Newton
-   * iteration on (plane strain, whose stiffness does not scale, was bitwise the same) */
   const double one = md->kind == CW_AXISYMMETRIC ? md->sc->radius : 1;
   for (int d = 0; d < md->ndof; d++)
-    if (md->route[d] != d) {
-      md->rhs[d] = 0;
-      if (tangent) md->Ax[md->diag[d]] = one;
+    if (md->route[d] != d) md->Ax[md->diag[d]] = one;
+  /* a dead plane equation: 1 on its diagonal */
+  for (int p = 0; p < 2; p++)
+    if (!cell_model_plane_live(md, p)) md->Ax[md->diag[md->ndof + p]] = one;
+}
+
+int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode)
+{
+  double t0 = cell_clock();
+  const cell_mesh *m = md->m;
+  memset(md->fint, 0, md->ndof * sizeof(double));
+  memset(md->rhs, 0, md->neq * sizeof(double));
+  md->step_factor = 1;
+  md->upl_sum = 0;
+  md->tangent_due = 0;
+  if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
+  const cell_elem_ctx ec0 = elem_ctx(md, mode == CELL_ASM_TANGENT);
+  const int keep = mode != CELL_ASM_RESIDUAL; /* the material's tangent, for K */
+  /* Two passes.  The elements, each alone (its points' trial states and stresses are its
+   * own), on every core: the element and material work is about 85 % of an assembly (perf,
+   * default compaction).  Then the scatter into the global arrays, serially in element
+   * order, so that every sum is formed in the same order as by one thread: results do not
+   * depend on the number of threads.  Dynamic chunks: on a shared machine one core may be
+   * busy with another job, and the other thread then takes more of the elements. */
+  const int nel = m->nelem;
+  const int want_upl = md->track_upl;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    double ue[8];
+    elem_disp(md, e, ue);
+    cell_elem_ctx ec = ec0;
+    int layer = m->eset[e] == CELL_SET_LAYER;
+    ec.mat = layer ? &md->mat_layer : &md->mat;
+    ec.in.damage = layer && md->damage_on;
+    double *upl = md->eupl + 9 * e;
+    memset(upl, 0, 9 * sizeof(double));
+    ec.upl = want_upl && ec.in.damage ? upl : NULL;
+    ec.in.length = md->lchar[e];
+    cell_elem_tan *tan = keep ? md->etan + e : NULL;
+    md->erc[e] = cell_element_residual(&ec, md->eref + e, ue, md->gp + 4 * e, md->gpt + 4 * e,
+                                       md->ef + 8 * e, (double(*)[4])(md->sigt + 16 * e),
+                                       md->esf + e, tan);
+    if (mode == CELL_ASM_TANGENT && md->erc[e] == CELL_ELEM_OK)
+      cell_element_tangent(&ec, md->eref + e, ue, tan, md->eK + 64 * e);
+  }
+  int status = 0;
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    if (md->erc[e] != CELL_ELEM_OK) {
+      status = CELL_ASSEMBLY_DOMAIN;
+      break;
     }
-  for (int p = 0; p < 2; p++) {
-    int k = md->ndof + p;
-    if (cell_model_plane_live(md, p)) {
-      md->rhs[k] += md->pl[p].force;
-    } else {
-      md->rhs[k] = 0;
-      if (tangent) {
-        /* a dead plane equation: clear the row and column it might have received and
-         * put 1 on the diagonal */
-        md->Ax[md->diag[k]] = one;
-      }
+    const double *fe = md->ef + 8 * e, *upl = md->eupl + 9 * e;
+    int dofs[8];
+    elem_dofs(md, e, dofs);
+    if (md->esf[e] < md->step_factor) md->step_factor = md->esf[e];
+    if (want_upl && m->eset[e] == CELL_SET_LAYER && md->damage_on) md->upl_sum += upl[8];
+    for (int i = 0; i < 8; i++) {
+      md->fint[dofs[i]] += fe[i];
+      int r = md->route[dofs[i]];
+      if (r >= 0) md->rhs[r] += fe[i];
     }
   }
+  /* the equations that are not live have no residual; a live force-controlled plane has
+   * its prescribed force (compressive positive: r_p = sum f_int + F) */
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] != d) md->rhs[d] = 0;
+  for (int p = 0; p < 2; p++) {
+    int k = md->ndof + p;
+    if (cell_model_plane_live(md, p)) md->rhs[k] += md->pl[p].force;
+    else md->rhs[k] = 0;
+  }
+  if (mode == CELL_ASM_TANGENT && status == 0) scatter_tangent(md);
+  if (mode == CELL_ASM_DEFER && status == 0) md->tangent_due = 1;
   md->n_assembly++;
   md->t_assembly += cell_clock() - t0;
   return status;
+}
+
+int cell_model_assemble(cell_model *md, int tangent)
+{
+  return cell_model_assemble_mode(md, tangent ? CELL_ASM_TANGENT : CELL_ASM_RESIDUAL);
+}
+
+int cell_model_complete_tangent(cell_model *md)
+{
+  if (!md->tangent_due) return 0;
+  double t0 = cell_clock();
+  const cell_mesh *m = md->m;
+  const cell_elem_ctx ec0 = elem_ctx(md, 1);
+  const int nel = m->nelem;
+  const int want_upl = md->track_upl;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    double ue[8];
+    elem_disp(md, e, ue);
+    cell_elem_ctx ec = ec0;
+    int layer = m->eset[e] == CELL_SET_LAYER;
+    ec.mat = layer ? &md->mat_layer : &md->mat;
+    ec.in.damage = layer && md->damage_on;
+    ec.upl = want_upl && ec.in.damage ? md->eupl + 9 * e : NULL;
+    ec.in.length = md->lchar[e];
+    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, md->eK + 64 * e);
+  }
+  scatter_tangent(md);
+  md->tangent_due = 0;
+  md->t_assembly += cell_clock() - t0;
+  return 0;
 }
 
 /* ---- newly tied nodes -------------------------------------------------------------------- */

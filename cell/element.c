@@ -63,9 +63,46 @@ static void shape(double xi, double eta, double N[4], double dNxi[4], double dNe
   }
 }
 
-/* Kinematics at one point.  G_a is kept by its nonzeros (see "Evaluation" above); dof
- * a = 2 I + i is direction i of node I.  Returns 0, or 1 when the reference Jacobian is
- * not positive (a broken mesh). */
+int cell_element_reference(cw_kind kind, const double X[8], cell_elem_ref *r)
+{
+  const int axi = kind == CW_AXISYMMETRIC;
+  int rc = CELL_ELEM_OK;
+  for (int g = 0; g < 4; g++) {
+    double N[4], dNxi[4], dNeta[4];
+    shape(XI[g] * GP, ETA[g] * GP, N, dNxi, dNeta);
+    double J11 = 0, J12 = 0, J21 = 0, J22 = 0, R = 0;
+    for (int I = 0; I < 4; I++) {
+      J11 += X[2 * I] * dNxi[I];
+      J12 += X[2 * I] * dNeta[I];
+      J21 += X[2 * I + 1] * dNxi[I];
+      J22 += X[2 * I + 1] * dNeta[I];
+      R += X[2 * I] * N[I];
+    }
+    double det = J11 * J22 - J12 * J21;
+    if (!(det > 0)) {
+      memset(r->gx[g], 0, sizeof r->gx[g]), memset(r->gy[g], 0, sizeof r->gy[g]);
+      memset(r->g3[g], 0, sizeof r->g3[g]);
+      r->rR[g] = r->dV[g] = 0;
+      rc = CELL_ELEM_CUT;
+      continue;
+    }
+    const double rdet = 1 / det, rR = axi ? 1 / R : 0;
+    for (int I = 0; I < 4; I++) {
+      /* dN/dX = J^-T dN/dxi */
+      r->gx[g][I] = (J22 * dNxi[I] - J21 * dNeta[I]) * rdet;
+      r->gy[g][I] = (-J12 * dNxi[I] + J11 * dNeta[I]) * rdet;
+      r->g3[g][I] = N[I] * rR;
+    }
+    r->rR[g] = rR;
+    r->dV[g] = axi ? 2 * M_PI * R * det : det;
+  }
+  r->ok = rc == CELL_ELEM_OK;
+  return rc;
+}
+
+/* Kinematics at point g.  G_a is kept by its nonzeros (see "Evaluation" above); dof
+ * a = 2 I + i is direction i of node I.  The parts that depend on the reference
+ * coordinates only are the element's reference data (total Lagrangian: formed once). */
 typedef struct {
   double F[5], Fi[5];         /* F and F^-1 */
   double J;                   /* det F */
@@ -74,29 +111,16 @@ typedef struct {
   double trH[8];              /* tr H_a */
 } kin;
 
-static int kinematics(cw_kind kind, const double X[8], const double u[8], double xi,
-                      double eta, kin *k)
+static void kinematics(cw_kind kind, const cell_elem_ref *r, int g, const double u[8], kin *k)
 {
   const int axi = kind == CW_AXISYMMETRIC;
   double N[4], dNxi[4], dNeta[4];
-  shape(xi, eta, N, dNxi, dNeta);
-  double J11 = 0, J12 = 0, J21 = 0, J22 = 0, R = 0;
-  for (int I = 0; I < 4; I++) {
-    J11 += X[2 * I] * dNxi[I];
-    J12 += X[2 * I] * dNeta[I];
-    J21 += X[2 * I + 1] * dNxi[I];
-    J22 += X[2 * I + 1] * dNeta[I];
-    R += X[2 * I] * N[I];
-  }
-  double det = J11 * J22 - J12 * J21;
-  if (!(det > 0)) return 1;
-  const double rdet = 1 / det, rR = axi ? 1 / R : 0;
+  shape(XI[g] * GP, ETA[g] * GP, N, dNxi, dNeta);
+  const double rR = r->rR[g];
   double H[4] = {0, 0, 0, 0}; /* displacement gradient, in-plane */
   double ur = 0;
   for (int I = 0; I < 4; I++) {
-    /* dN/dX = J^-T dN/dxi */
-    double dX = (J22 * dNxi[I] - J21 * dNeta[I]) * rdet;
-    double dY = (-J12 * dNxi[I] + J11 * dNeta[I]) * rdet;
+    const double dX = r->gx[g][I], dY = r->gy[g][I];
     H[0] += u[2 * I] * dX;
     H[1] += u[2 * I] * dY;
     H[2] += u[2 * I + 1] * dX;
@@ -104,7 +128,7 @@ static int kinematics(cw_kind kind, const double X[8], const double u[8], double
     ur += u[2 * I] * N[I];
     k->gx[I] = dX;
     k->gy[I] = dY;
-    k->g3[I] = N[I] * rR;
+    k->g3[I] = r->g3[g][I];
   }
   double *F = k->F, *Fi = k->Fi;
   F[0] = 1 + H[0];
@@ -112,7 +136,7 @@ static int kinematics(cw_kind kind, const double X[8], const double u[8], double
   F[2] = H[2];
   F[3] = 1 + H[3];
   F[4] = axi ? 1 + ur * rR : 1;
-  k->dV = axi ? 2 * M_PI * R * det : det;
+  k->dV = r->dV[g];
 
   const double d2 = F[0] * F[3] - F[1] * F[2], r2 = 1 / d2;
   Fi[0] = F[3] * r2;
@@ -126,7 +150,6 @@ static int kinematics(cw_kind kind, const double X[8], const double u[8], double
     k->trH[2 * I] = (k->gx[I] * Fi[0] + k->gy[I] * Fi[2]) + Fi[4] * k->g3[I];
     k->trH[2 * I + 1] = k->gx[I] * Fi[1] + k->gy[I] * Fi[3];
   }
-  return 0;
 }
 
 /* G_a : v */
@@ -176,32 +199,104 @@ static void piola_tangent(const double dt[4][5], const double P[5], const double
   A[4][4] -= Fi[4] * P[4];
 }
 
-int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
-                 const mat_state old[4], mat_state trial[4], double f[8], double *K,
-                 double sig[4][4], double *step_factor)
+/* The geometry of an element at u: the kinematics of its points, the volume ratio and
+ * the F-bar factors (pass 1 of the evaluation). */
+typedef struct {
+  kin k[4];
+  double V, wv[4], m[8];   /* reference volume; w' = J dV / v; m_a */
+  double alpha[4], al[4][8], Fs[4][5], Fb[4][5];
+} elem_geo;
+
+static int geometry(const cell_elem_ctx *ec, const cell_elem_ref *r, const double u[8],
+                    elem_geo *G)
 {
-  const int tangent = ec->in.tangent && K;
   const int axi = ec->kind == CW_AXISYMMETRIC;
   const double d = axi ? 3.0 : 2.0;
-  const int fbar = ec->fbar;
-  memset(f, 0, 8 * sizeof(double));
-  if (tangent) memset(K, 0, 64 * sizeof(double));
-  *step_factor = 1;
-
-  /* Pass 1: kinematics at the Gauss points, the volume ratio Jm and m_a. */
-  kin k[4];
-  double v = 0, V = 0, wv[4], m[8] = {0}; /* wv: w' = J dV / v */
+  kin *k = G->k;
+  double v = 0, V = 0;
   for (int g = 0; g < 4; g++) {
-    if (kinematics(ec->kind, X, u, XI[g] * GP, ETA[g] * GP, &k[g])) return CELL_ELEM_CUT;
+    kinematics(ec->kind, r, g, u, &k[g]);
     if (!(k[g].J > 0)) return CELL_ELEM_CUT;
     v += k[g].J * k[g].dV; /* the 2x2 Gauss weights are 1 */
     V += k[g].dV;
   }
   const double Jm = v / V;
+  G->V = V;
+  memset(G->m, 0, sizeof G->m);
   for (int g = 0; g < 4; g++) {
-    wv[g] = k[g].J * k[g].dV / v;
-    for (int a = 0; a < 8; a++) m[a] += wv[g] * k[g].trH[a];
+    G->wv[g] = k[g].J * k[g].dV / v;
+    for (int a = 0; a < 8; a++) G->m[a] += G->wv[g] * k[g].trH[a];
   }
+  for (int g = 0; g < 4; g++) {
+    const double *F = k[g].F;
+    /* (Jm / J)^(1/d).  sqrt in plane strain: correctly rounded and much cheaper than
+     * pow.  Not cbrt in axisymmetry: glibc's is no faster than pow and up to 3 ulp off
+     * (pow 0.52), which the volumetric stress at small strains would show. */
+    G->alpha[g] = !ec->fbar ? 1 : axi ? pow(Jm / k[g].J, 1 / d) : sqrt(Jm / k[g].J);
+    memcpy(G->Fs[g], F, sizeof G->Fs[g]);
+    if (!axi) G->Fs[g][4] = 0; /* plane strain: only the in-plane block is scaled */
+    for (int c = 0; c < 5; c++) G->Fb[g][c] = G->alpha[g] * G->Fs[g][c];
+    if (!axi) G->Fb[g][4] = 1;
+    const double ad = ec->fbar ? G->alpha[g] / d : 0; /* alpha_a = (alpha/d) beta_a */
+    for (int a = 0; a < 8; a++) G->al[g][a] = ad * (G->m[a] - k[g].trH[a]);
+  }
+  return CELL_ELEM_OK;
+}
+
+/* Pass 3: from the points' Kirchhoff stresses t, Fbar^-1, P, P:F^s, c_M and the internal
+ * force f_a = sum_g w P : D_a; the Cauchy stresses into sig (if not NULL). */
+typedef struct {
+  double Fbi[4][5], P[4][5], PFs[4], cM;
+} elem_stress;
+
+static void stresses(const cell_elem_ctx *ec, const elem_geo *G, const double t[4][4],
+                     elem_stress *S, double f[8], double sig[4][4])
+{
+  const double d = ec->kind == CW_AXISYMMETRIC ? 3.0 : 2.0;
+  memset(f, 0, 8 * sizeof(double));
+  S->cM = 0;
+  for (int g = 0; g < 4; g++) {
+    const double *Fbg = G->Fb[g];
+    const double db = Fbg[0] * Fbg[3] - Fbg[1] * Fbg[2], rdb = 1 / db;
+    double *Fbi = S->Fbi[g];
+    Fbi[0] = Fbg[3] * rdb;
+    Fbi[1] = -Fbg[1] * rdb;
+    Fbi[2] = -Fbg[2] * rdb;
+    Fbi[3] = Fbg[0] * rdb;
+    Fbi[4] = 1 / Fbg[4];
+    if (sig) {
+      const double rJb = 1 / (db * Fbg[4]);
+      for (int c = 0; c < 4; c++) sig[g][c] = t[g][c] * rJb;
+    }
+    piola_stress(t[g], Fbi, S->P[g]);
+    const double w = G->k[g].dV;
+    S->PFs[g] = dot5(S->P[g], G->Fs[g]);
+    for (int a = 0; a < 8; a++)
+      f[a] += w * (G->alpha[g] * gdot(&G->k[g], a, S->P[g]) + G->al[g][a] * S->PFs[g]);
+    S->cM += w * G->alpha[g] / d * S->PFs[g];
+  }
+}
+
+/* sum_g alpha G_a : e_g + alpha_a e_g : F^s, the derivative by the dofs of a scalar whose
+ * derivatives by Fbar at the points are e_g, added into out[8] */
+static void add_gradient(const elem_geo *G, const double e[4][5], double out[8])
+{
+  for (int g = 0; g < 4; g++) {
+    const double eFs = dot5(e[g], G->Fs[g]);
+    for (int a = 0; a < 8; a++) out[a] += G->alpha[g] * gdot(&G->k[g], a, e[g]) + G->al[g][a] * eFs;
+  }
+}
+
+int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const mat_state old[4], mat_state trial[4], double f[8],
+                          double sig[4][4], double *step_factor, cell_elem_tan *tan)
+{
+  *step_factor = 1;
+  memset(f, 0, 8 * sizeof(double));
+  elem_geo G;
+  if (!ref->ok || geometry(ec, ref, u, &G)) return CELL_ELEM_CUT;
+  const kin *k = G.k;
+  const double V = G.V;
 
   /* Pass 2: the material at every point.  With element damage (layer elements, like
    * the one-point elements of the thesis's ABAQUS model, and consistent with the
@@ -209,32 +304,22 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
    * flow, and one damage state driven by the element's mean plastic strain increment
    * scales all four: tau_g = (1 - Dv) tau_bar_g. */
   mat_input in = ec->in;
-  in.tangent = tangent;
+  in.tangent = tan != NULL;
   const int edam = ec->element_damage && in.damage;
-  double t[4][4], dt[4][5][5], Fb[4][5], Fs[4][5], alpha[4], al[4][8];
+  double t[4][4], dt_scratch[4][4][5];
+  double(*dt)[4][5] = tan ? tan->dt : dt_scratch;
   mat_flow fl[4];
   for (int g = 0; g < 4; g++) {
-    const double *F = k[g].F;
-    /* (Jm / J)^(1/d).  sqrt in plane strain: correctly rounded and much cheaper than
-     * pow.  Not cbrt in axisymmetry: glibc's is no faster than pow and up to 3 ulp off
-     * (pow 0.52), which the volumetric stress at small strains would show. */
-    alpha[g] = !fbar ? 1 : axi ? pow(Jm / k[g].J, 1 / d) : sqrt(Jm / k[g].J);
-    memcpy(Fs[g], F, sizeof Fs[g]);
-    if (!axi) Fs[g][4] = 0; /* plane strain: only the in-plane block is scaled */
-    for (int c = 0; c < 5; c++) Fb[g][c] = alpha[g] * Fs[g][c];
-    if (!axi) Fb[g][4] = 1;
-    const double ad = fbar ? alpha[g] / d : 0; /* alpha_a = (alpha/d) beta_a */
-    for (int a = 0; a < 8; a++) al[g][a] = ad * (m[a] - k[g].trH[a]);
     double sf = 1;
-    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], Fb[g], &in, &trial[g], t[g],
-                                                (double(*)[5])dt[g], &fl[g])
-                         : mat_update(ec->mat, &old[g], Fb[g], &in, &trial[g], t[g],
-                                      (double(*)[5])dt[g], &sf);
+    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g],
+                                                dt[g], &fl[g])
+                         : mat_update(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g], dt[g], &sf);
     if (ms != MAT_OK) return CELL_ELEM_CUT;
     if (sf < *step_factor) *step_factor = sf;
   }
 
-  double Dv = 0, gD[8] = {0}; /* element damage and dDv/du */
+  double Dv = 0; /* element damage */
+  if (tan) tan->coupled = tan->upl = 0;
   if (edam && !old[0].failed) {
     double de = 0, eta = 0;
     for (int g = 0; g < 4; g++) {
@@ -246,18 +331,17 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
     mat_damage_evolve(ec->mat, &in, &old[0], de, eta, &ds, &cd, &ce, cu);
     Dv = ds.Dv;
     if (ec->upl) {
-      /* the plastic displacement of the element's fracture process and its gradient (the
-       * constraint of fracture-process controlled path following, constraint.c) */
+      /* the plastic displacement of the element's fracture process and (by the tangent
+       * pass) its gradient: the constraint of fracture-process controlled path following,
+       * constraint.c */
       memset(ec->upl, 0, 9 * sizeof(double));
       ec->upl[8] = ds.upl - old[0].upl;
-      if (tangent)
-        for (int g = 0; g < 4; g++) {
-          double e[5];
+      if (tan) {
+        tan->upl = 1;
+        for (int g = 0; g < 4; g++)
           for (int c = 0; c < 5; c++)
-            e[c] = k[g].dV / V * (cu[0] * fl[g].ddeqps[c] + cu[1] * fl[g].deta[c]);
-          const double eFs = dot5(e, Fs[g]);
-          for (int a = 0; a < 8; a++) ec->upl[a] += alpha[g] * gdot(&k[g], a, e) + al[g][a] * eFs;
-        }
+            tan->eU[g][c] = k[g].dV / V * (cu[0] * fl[g].ddeqps[c] + cu[1] * fl[g].deta[c]);
+      }
     }
     for (int g = 0; g < 4; g++) {
       trial[g].omega = ds.omega;
@@ -268,57 +352,54 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
     }
     if (in.step_dD > 0 && Dv - old[0].Dv > in.step_dD)
       *step_factor = fmin(*step_factor, fmax(in.step_dD / (Dv - old[0].Dv), 0.1));
-    if (tangent)
-      for (int g = 0; g < 4; g++) {
-        /* gD_a += dV/V dDv/dFbar : D_a */
-        double e[5];
+    if (tan)
+      /* dV/V dDv/dFbar at every point: with f_bar = f / (1 - Dv), the tangent pass adds
+       * K -= f_bar (x) dDv/du */
+      for (int g = 0; g < 4; g++)
         for (int c = 0; c < 5; c++)
-          e[c] = k[g].dV / V * (cd * fl[g].ddeqps[c] + ce * fl[g].deta[c]);
-        const double eFs = dot5(e, Fs[g]);
-        for (int a = 0; a < 8; a++) gD[a] += alpha[g] * gdot(&k[g], a, e) + al[g][a] * eFs;
-      }
+          tan->eD[g][c] = k[g].dV / V * (cd * fl[g].ddeqps[c] + ce * fl[g].deta[c]);
     for (int g = 0; g < 4; g++) {
       for (int c = 0; c < 4; c++) t[g][c] *= 1 - Dv;
-      if (tangent)
+      if (tan)
         for (int c = 0; c < 4; c++)
           for (int q = 0; q < 5; q++) dt[g][c][q] *= 1 - Dv;
     }
+    if (tan) tan->coupled = Dv > 0;
   } else if (edam) {
     for (int g = 0; g < 4; g++) memset(t[g], 0, sizeof t[g]), memset(dt[g], 0, sizeof dt[g]);
   }
-
-  /* Pass 3: the stresses and the internal force f_a = sum_g w P : D_a. */
-  double Fbi[4][5], P[4][5], PFs[4], cM = 0; /* Fbar^-1, P, P:F^s */
-  for (int g = 0; g < 4; g++) {
-    const double *Fbg = Fb[g];
-    const double db = Fbg[0] * Fbg[3] - Fbg[1] * Fbg[2], rdb = 1 / db;
-    Fbi[g][0] = Fbg[3] * rdb;
-    Fbi[g][1] = -Fbg[1] * rdb;
-    Fbi[g][2] = -Fbg[2] * rdb;
-    Fbi[g][3] = Fbg[0] * rdb;
-    Fbi[g][4] = 1 / Fbg[4];
-    if (sig) {
-      const double rJb = 1 / (db * Fbg[4]);
-      for (int c = 0; c < 4; c++) sig[g][c] = t[g][c] * rJb;
-    }
-    piola_stress(t[g], Fbi[g], P[g]);
-    const double w = k[g].dV;
-    PFs[g] = dot5(P[g], Fs[g]);
-    for (int a = 0; a < 8; a++)
-      f[a] += w * (alpha[g] * gdot(&k[g], a, P[g]) + al[g][a] * PFs[g]);
-    cM += w * alpha[g] / d * PFs[g];
+  if (tan) {
+    memcpy(tan->t, t, sizeof tan->t);
+    tan->Dv = Dv;
   }
-  if (!tangent) return CELL_ELEM_OK;
+
+  elem_stress S;
+  stresses(ec, &G, (const double(*)[4])t, &S, f, sig);
+  return CELL_ELEM_OK;
+}
+
+void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const cell_elem_tan *tan, double *K)
+{
+  const double d = ec->kind == CW_AXISYMMETRIC ? 3.0 : 2.0;
+  const int fbar = ec->fbar;
+  memset(K, 0, 64 * sizeof(double));
+  elem_geo G;
+  if (geometry(ec, ref, u, &G)) return; /* not reached: the residual pass accepted u */
+  double f[8];
+  elem_stress S;
+  stresses(ec, &G, tan->t, &S, f, NULL);
+  const double cM = S.cM;
 
   /* Pass 4: the tangent, point by point (see "Evaluation" above). */
   for (int g = 0; g < 4; g++) {
-    const kin *kg = &k[g];
-    const double w = kg->dV, ag = alpha[g], *alg = al[g], *Fsg = Fs[g], *Pg = P[g];
+    const kin *kg = &G.k[g];
+    const double w = kg->dV, ag = G.alpha[g], *alg = G.al[g], *Fsg = G.Fs[g], *Pg = S.P[g];
     double Ag[5][5];
-    piola_tangent((const double(*)[5])dt[g], Pg, Fbi[g], Ag);
+    piola_tangent(tan->dt[g], Pg, S.Fbi[g], Ag);
 
     /* Ae = w alpha^2 A + kT T */
-    const double kT = fbar ? w * ag / d * PFs[g] - cM * wv[g] : 0, wa2 = w * ag * ag;
+    const double kT = fbar ? w * ag / d * S.PFs[g] - cM * G.wv[g] : 0, wa2 = w * ag * ag;
     double Ae[5][5];
     for (int p = 0; p < 5; p++)
       for (int q = 0; q < 5; q++) Ae[p][q] = wa2 * Ag[p][q];
@@ -341,7 +422,7 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
       Y[p] = w * (ag * AF + Pg[p]);
       Z[p] = w * (ag * FA + Pg[p]);
     }
-    const double c = w * (FsAFs + PFs[g] / ag) + (fbar ? cM * wv[g] * (d * d) / (ag * ag) : 0);
+    const double c = w * (FsAFs + S.PFs[g] / ag) + (fbar ? cM * G.wv[g] * (d * d) / (ag * ag) : 0);
 
     /* R_b = Ae : G_b + alpha_b Y, by component so that the pair loop runs along b;
      * s_b = G_b : Z + c alpha_b */
@@ -368,11 +449,29 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
       }
     }
   }
+  if (tan->upl && ec->upl) add_gradient(&G, tan->eU, ec->upl);
   /* the element damage couples all points: K -= f_bar (x) dDv/du, f_bar = f / (1 - Dv) */
-  if (edam && Dv > 0)
+  if (tan->coupled) {
+    double gD[8] = {0};
+    add_gradient(&G, tan->eD, gD);
+    const double Dv = tan->Dv;
     for (int a = 0; a < 8; a++)
       for (int b = 0; b < 8; b++) K[8 * a + b] -= f[a] / (1 - Dv) * gD[b];
-  return CELL_ELEM_OK;
+  }
+}
+
+int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
+                 const mat_state old[4], mat_state trial[4], double f[8], double *K,
+                 double sig[4][4], double *step_factor)
+{
+  const int tangent = ec->in.tangent && K;
+  cell_elem_tan tan;
+  cell_elem_ref ref;
+  cell_element_reference(ec->kind, X, &ref);
+  int rc = cell_element_residual(ec, &ref, u, old, trial, f, sig, step_factor,
+                                 tangent ? &tan : NULL);
+  if (rc == CELL_ELEM_OK && tangent) cell_element_tangent(ec, &ref, u, &tan, K);
+  return rc;
 }
 
 double cell_element_centroid_x(const double X[8])

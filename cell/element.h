@@ -47,6 +47,49 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
                  const mat_state old[4], mat_state trial[4], double f[8], double *K,
                  double sig[4][4], double *step_factor);
 
+/* cell_element in two passes, for a tangent that is formed only when it is used: Newton
+ * needs none at an iterate that converges or that its line search rejects (issue 12: in
+ * the default probe-normal more than half of all assemblies are such iterates, and the
+ * tangent is 55-60 % of an assembly).  The residual pass runs the material with its
+ * tangent and keeps in *tan (if not NULL) what the tangent pass needs from it; the
+ * tangent pass recomputes the kinematics (from the reference data, below) and forms K[64]
+ * from it.  cell_element is the two in a row: the same operations in the same
+ * order, so the tangent is the same to the bit either way. */
+typedef struct {
+  double t[4][4];     /* the points' Kirchhoff stresses, the element damage applied */
+  double dt[4][4][5]; /* their derivatives by Fbar */
+  double eD[4][5];    /* dV/V dDv/dFbar at the points: the element damage's gradient */
+  double eU[4][5];    /* dV/V dupl/dFbar: the fracture process's gradient (if upl) */
+  double Dv;          /* the element damage, 0 without */
+  int coupled;        /* Dv > 0: the damage couples the points, K -= f_bar (x) dDv/du */
+  int upl;            /* eU is set (ec->upl and an element with active damage) */
+} cell_elem_tan;
+
+/* What an element's evaluation needs of its reference coordinates (total Lagrangian: the
+ * same at every evaluation, formed once per element): at each point, grad_X N_I, N_I / R
+ * (0 in plane strain), 1 / R and the volume factor.  ok is 0 where a reference Jacobian
+ * is not positive (a broken mesh: every evaluation returns CELL_ELEM_CUT). */
+typedef struct {
+  double gx[4][4], gy[4][4], g3[4][4], rR[4], dV[4];
+  int ok;
+} cell_elem_ref;
+
+/* The reference data of the element with reference coordinates X: CELL_ELEM_OK, or
+ * CELL_ELEM_CUT for a broken element. */
+int cell_element_reference(cw_kind kind, const double X[8], cell_elem_ref *r);
+
+/* Passes 1-3 (the arguments of cell_element, X by its reference data; ec->in.tangent is ignored: the material's
+ * tangent is computed if and only if tan is not NULL).  ec->upl, if set, receives the
+ * plastic displacement increment [8] and zeros [0..7]. */
+int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const mat_state old[4], mat_state trial[4], double f[8],
+                          double sig[4][4], double *step_factor, cell_elem_tan *tan);
+
+/* Pass 4: K[64] at the u of a residual pass that returned CELL_ELEM_OK and filled tan;
+ * ec->upl, if set, receives its gradient [0..7] (added). */
+void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const cell_elem_tan *tan, double *K);
+
 /* Reference area of the element (in-plane) and its current area. */
 double cell_element_area(const double X[8], const double u[8]);
 

@@ -197,6 +197,8 @@ void cell_model_destroy(cell_model **pmd)
   free(md->diag);
   free(md->epos);
   free(md->eK);
+  free(md->etan);
+  free(md->eref);
   free(md->ef);
   free(md->eupl);
   free(md->esf);

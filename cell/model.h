@@ -91,6 +91,9 @@ typedef struct cell_model {
   double *gupl;             /* [neq] its gradient on the live equations */
   int *epos;                /* [64*nelem] value positions of element entries, own routing */
   double *eK, *ef, *eupl;   /* [64, 8, 9 per element] the element results of an assembly */
+  cell_elem_tan *etan;      /* [nelem] ... what their tangents need from the material */
+  cell_elem_ref *eref;      /* [nelem] the elements' reference data (fixed) */
+  int tangent_due;          /* the last assembly deferred its tangent (CELL_ASM_DEFER) */
   double *esf;              /* [nelem] ... their step factors */
   int *erc;                 /* [nelem] ... their outcomes */
   int *diag;                /* [neq] position of each diagonal entry */
@@ -157,6 +160,18 @@ int cell_model_load(cell_model *md, const cell_checkpoint *ck);
  * model's arrays (used by the Newton solve and by the finite-difference tests).
  * Returns 0, CELL_ASSEMBLY_DOMAIN as a positive outcome, or a negative error. */
 int cell_model_assemble(cell_model *md, int tangent);
+
+/* What an assembly forms: the residual, the residual and the tangent, or the residual
+ * with the tangent deferred to cell_model_complete_tangent (the material's tangent is
+ * kept per element, element.h: Newton forms K only at the iterates it moves from). */
+typedef enum { CELL_ASM_RESIDUAL, CELL_ASM_TANGENT, CELL_ASM_DEFER } cell_asm_mode;
+
+int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode);
+
+/* The tangent the last assembly deferred, at the same trial state and routing (nothing
+ * may change in between; after any other assembly it does nothing).  The same matrix to
+ * the bit as CELL_ASM_TANGENT.  Returns 0. */
+int cell_model_complete_tangent(cell_model *md);
 
 /* Set the trial displacement of tied and prescribed dofs from the planes (exact
  * constraints) and recompute the current coordinates and the routing. */

@@ -226,7 +226,10 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     /* a signal is answered within one iteration (issue 13: exit within a second; an
      * increment at N = 1080 can take several) */
     if (o->interrupted && o->interrupted(o->ictx)) return finish(res, CELL_NEWTON_INTERRUPTED, o);
-    int rc = cell_model_assemble(md, 1);
+    /* the tangent only once this iterate is the one the next update starts from
+     * (cell_model_complete_tangent below): not at an iterate that converges, that the
+     * line search rejects or whose release re-routes the system */
+    int rc = cell_model_assemble_mode(md, CELL_ASM_DEFER);
     if (rc < 0) return rc;
     double fs = 0, rn = INFINITY, merit = INFINITY;
     int worst = -1;
@@ -284,6 +287,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       return finish(res, CELL_NEWTON_BLOWUP, o);
     }
 
+    CW_CALL(cell_model_complete_tangent(md));
     CW_CALL(cell_con_direction(c, md, o, &w, rn, first, &why));
     if (why != CELL_NEWTON_CONVERGED) return finish(res, why, o);
     res->iterations++;

@@ -211,6 +211,68 @@ static void test_assembly_threads(void **state)
 #endif
 }
 
+/* The tangent Newton defers (CELL_ASM_DEFER, then cell_model_complete_tangent) is the
+ * assembled one to the bit: matrix, residual, trial states, the pending ties' response
+ * and the fracture process's gradient, in a compacted cell whose layer damages (damage
+ * initiated everywhere, so that the element damage couples the points), with a
+ * force-controlled plane and pending ties. */
+static void test_deferred_tangent(void **state)
+{
+  (void)state;
+  cell_scene s;
+  small_scene(&s, CW_PLANE_STRAIN, 1);
+  cell_mesh *m;
+  cell_model *md;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  compact(md, -0.06, 6);
+  for (int e = 0; e < m->nelem; e++)
+    if (m->eset[e] == CELL_SET_LAYER)
+      for (int g = 0; g < 4; g++) md->gp[4 * e + g].omega = 1.5;
+  md->damage_on = 1;
+  md->track_upl = 1;
+  md->pl[BC_TOP].force = 1.03 * cell_model_reaction(md, BC_TOP);
+  md->pl[BC_TOP].control = BC_FORCE;
+  for (int d = 0; d < md->ndof; d++) md->ut[d] = 1.01 * md->u[d]; /* further, off the solution */
+  cell_model_impose(md);
+  /* two tied dofs still on their way to the plane */
+  md->npend = 0;
+  for (int d = 0; d < md->ndof && md->npend < 2; d++)
+    if (md->route[d] != d && !md->mirror[d] && !md->held[d / 2]) {
+      md->pend[d] = 1e-4;
+      md->npend++;
+    }
+  assert_int_equal(md->npend, 2);
+  const size_t nK = md->nnz * sizeof(double), nr = md->neq * sizeof(double);
+  double *K1 = malloc(nK), *r1 = malloc(nr), *g1 = malloc(nr), *p1 = malloc(nr);
+  mat_state *s1 = malloc(md->ngp * sizeof(mat_state));
+  assert_true(K1 && r1 && g1 && p1 && s1);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_TANGENT), 0);
+  memcpy(K1, md->Ax, nK), memcpy(r1, md->rhs, nr), memcpy(g1, md->gupl, nr);
+  memcpy(p1, md->rpend, nr), memcpy(s1, md->gpt, md->ngp * sizeof(mat_state));
+  const double u1 = md->upl_sum;
+  /* the damage path is exercised: coupled elements and a fracture-process gradient */
+  int coupled = 0;
+  double gmax = 0;
+  for (int e = 0; e < m->nelem; e++) coupled += md->etan[e].coupled;
+  for (int k = 0; k < md->neq; k++) gmax = fmax(gmax, fabs(md->gupl[k]));
+  assert_true(coupled > 0 && gmax > 0 && u1 > 0);
+  memset(md->Ax, 0, nK), memset(md->rpend, 0, nr), memset(md->gupl, 0, nr);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assert_int_equal(md->tangent_due, 1);
+  assert_memory_equal(r1, md->rhs, nr);
+  assert_memory_equal(s1, md->gpt, md->ngp * sizeof(mat_state));
+  assert_true(md->upl_sum == u1);
+  assert_int_equal(cell_model_complete_tangent(md), 0);
+  assert_int_equal(md->tangent_due, 0);
+  assert_memory_equal(K1, md->Ax, nK);
+  assert_memory_equal(g1, md->gupl, nr);
+  assert_memory_equal(p1, md->rpend, nr);
+  free(K1), free(r1), free(g1), free(p1), free(s1);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
 /* Contact invariants after every increment of a compaction against both planes: tied
  * nodes lie on their plane to round-off, no free node penetrates, the reaction of each
  * plane is the sum of its nodal contact forces and balances the internal forces, and a
@@ -461,6 +523,7 @@ int main(void)
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_global_tangent_fd),
       cmocka_unit_test(test_assembly_threads),
+      cmocka_unit_test(test_deferred_tangent),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
       cmocka_unit_test(test_crack_tip_failure),
