@@ -102,6 +102,17 @@ enum {
 
 static double derive_layer_thickness(const cell_scene *s) { return s->radius / 30.0; }
 
+/* The crack-jump budget, 200 per 360 layer elements and never fewer than 200.  A crack
+ * that runs along the same arc crosses N/360 times as many elements, and at N = 1080 it
+ * arrests every few: the N = 1080, G = 0.002 probe-normal spent a flat 200 at increment
+ * 304 and stopped at the minimum arc after 203 crack-tip failures (10.7 element shares);
+ * with the budget unspent it completes on 219 jumps (session 17).  Coarser meshes keep
+ * 200, which none of their runs has spent. */
+static double derive_crack_jumps(const cell_scene *s)
+{
+  return fmax(200, ceil(200.0 * s->hoop_elements / 360));
+}
+
 #define AT(m) .off = offsetof(cell_scene, m)
 #define GT(a) .lo = (a), .lo_open = 1, .hi = INFINITY
 #define GE(a) .lo = (a), .hi = INFINITY
@@ -302,7 +313,8 @@ static const scene_key keys[NKEY] = {
   [K_STALL] = {KD("solver", "stall_step"), .def = "0.125", OPEN(0, 1), AT(stall_step),
                .doc = "a damaging stage whose step is cut below this fraction of its step has "
                       "stalled: its remedies start (crack jump, crack-tip failure, the arc)"},
-  [K_JUMPS] = {KI("solver", "crack_jumps"), .def = "200", GE(0), AT(crack_jumps),
+  [K_JUMPS] = {KI("solver", "crack_jumps"), .def_doc = "max(200, 200 hoop_elements/360)",
+               .derive = derive_crack_jumps, GE(0), AT(crack_jumps),
                .doc = "crack jumps resolved by relaxation per stage; then a stall at a "
                       "recognized mechanism fails its crack-tip element at once"},
   [K_FALLBACKS] = {KI("solver", "arc_fallbacks"), .def = "3", GE(0), AT(arc_fallbacks),
@@ -341,6 +353,14 @@ static const scene_key keys[NKEY] = {
 /* ---- access to the value of a key ---------------------------------------------------- */
 
 static double *dbl_at(cell_scene *s, size_t off) { return (double *)(void *)((char *)s + off); }
+
+/* A derived default (a number or an integer) into its place. */
+static void set_derived(const scene_key *k, cell_scene *s)
+{
+  const double v = k->derive(s);
+  if (k->type == T_INT) *(int *)(void *)((char *)s + k->off) = (int)v;
+  else *dbl_at(s, k->off) = v;
+}
 
 static double dbl_get(const cell_scene *s, size_t off)
 {
@@ -1165,7 +1185,7 @@ void cell_scene_defaults(cell_scene *s)
   for (int k = 0; k < NKEY; k++)
     if (keys[k].def) (void)parse_value(&keys[k], keys[k].def, s, msg, sizeof msg);
   for (int k = 0; k < NKEY; k++)
-    if (keys[k].derive) *dbl_at(s, keys[k].off) = keys[k].derive(s);
+    if (keys[k].derive) set_derived(&keys[k], s);
 }
 
 int cell_scene_check(const cell_scene *s, const char *path)
@@ -1497,7 +1517,7 @@ static void resolve(load_ctx *c)
   }
   for (int k = 0; k < NKEY; k++)
     if (keys[k].derive && !c->given[SRC_FILE][k].line && !c->given[SRC_SET][k].line)
-      *dbl_at(s, keys[k].off) = keys[k].derive(s);
+      set_derived(&keys[k], s);
 }
 
 int cell_scene_load(cell_scene *s, const char *path, int nsets, char **sets)

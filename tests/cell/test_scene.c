@@ -393,6 +393,27 @@ static void test_default_study(void **state)
   assert_same_scene(&d, &s, "studies/default.ini");
 }
 
+/* The crack-jump budget follows the mesh unless given: 200 up to N = 360, then 200 per
+ * 360 layer elements (rounded up). */
+static void test_crack_jumps_follow_mesh(void **state)
+{
+  (void)state;
+  cell_scene s;
+  char *n120[] = {"geometry.hoop_elements=120"}, *n1080[] = {"geometry.hoop_elements=1080"};
+  char *n1000[] = {"geometry.hoop_elements=1000"};
+  char *given[] = {"geometry.hoop_elements=1080", "solver.crack_jumps=50"};
+  load_ok(&s, "studies/default.ini", 1, n120);
+  EXPECT_I(crack_jumps, 200);
+  load_ok(&s, "studies/default.ini", 0, NULL);
+  EXPECT_I(crack_jumps, 200);
+  load_ok(&s, "studies/default.ini", 1, n1080);
+  EXPECT_I(crack_jumps, 600);
+  load_ok(&s, "studies/default.ini", 1, n1000);
+  EXPECT_I(crack_jumps, 556);
+  load_ok(&s, "studies/default.ini", 2, given);
+  EXPECT_I(crack_jumps, 50);
+}
+
 /* Indentation, CRLF, "key: value", inline comments, a repeated section, a line longer
  * than inih's buffer, commas in a stage list. */
 static void test_layout(void **state)
@@ -883,6 +904,7 @@ int main(void)
       cmocka_unit_test(test_roundtrip),
       cmocka_unit_test(test_foreach_stops),
       cmocka_unit_test(test_keys_md),
+      cmocka_unit_test(test_crack_jumps_follow_mesh),
       cmocka_unit_test(test_check_struct),
       cmocka_unit_test(test_bad_count),
   };
