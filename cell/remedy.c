@@ -86,13 +86,15 @@ static int relax_jump(cell_stepper *S, double W)
   md->mat_layer.viscosity = mu;
   double dt = mu * o->relax_first;
   int rc = 1, moved = 0;
+  cell_newton_opts no = *S->no; /* a relaxation step's own iteration limit */
+  if (o->relax_max_iterations < no.max_iterations) no.max_iterations = o->relax_max_iterations;
   for (int k = 0; k < o->relax_steps && rc == 1; k++) {
     cell_constraint c = {.kind = CELL_CON_POSITION, .dt = dt,
                          .W_target = {md->W_c[0], md->W_c[1]}};
     if (!moved) c.W_target[p] = W;
     const double W0 = md->W_c[p];
     cell_newton_result nr;
-    int e = cell_newton_solve(md, &c, S->no, &nr);
+    int e = cell_newton_solve(md, &c, &no, &nr);
     if (e < 0) {
       rc = e;
       break;

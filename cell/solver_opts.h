@@ -103,6 +103,8 @@ typedef struct {
   double relax_growth;    /* a successful one multiplies it by this */
   double relax_lag;       /* arrested: the damage lags its rate-independent value by at
                              most this */
+  int relax_max_iterations; /* Newton iterations of a relaxation step (at most the
+                               scene's max_iterations) before its step is cut */
 } cell_step_opts;
 
 /* The options of scene sc (the scene's keys, the fixed defaults for the rest). */
