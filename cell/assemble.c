@@ -194,13 +194,25 @@ int cell_model_plane_live(const cell_model *md, int p)
 
 /* The element context of an assembly of md (mat, in.damage, in.length and upl are the
  * element's own, set in the loops). */
-static cell_elem_ctx elem_ctx(const cell_model *md, int tangent)
+static cell_elem_ctx elem_ctx(const cell_model *md)
 {
   cell_elem_ctx ec = {.kind = md->kind, .fbar = 1, .element_damage = !md->sc->damage_point};
-  ec.in.tangent = tangent;
   ec.in.dt = md->dt;
   ec.in.step_deqps = md->sc->step_deqps;
   ec.in.step_dD = md->sc->step_dD;
+  return ec;
+}
+
+/* The context of element e: ec0 with its material, damage, characteristic length and
+ * fracture-process output (if md tracks it). */
+static cell_elem_ctx elem_ctx_at(const cell_model *md, const cell_elem_ctx *ec0, int e)
+{
+  cell_elem_ctx ec = *ec0;
+  const int layer = md->m->eset[e] == CELL_SET_LAYER;
+  ec.mat = layer ? &md->mat_layer : &md->mat;
+  ec.in.damage = layer && md->damage_on;
+  ec.upl = md->track_upl && ec.in.damage ? md->eupl + 9 * e : NULL;
+  ec.in.length = md->lchar[e];
   return ec;
 }
 
@@ -273,6 +285,32 @@ static void scatter_tangent(cell_model *md)
     if (!cell_model_plane_live(md, p)) md->Ax[md->diag[md->ndof + p]] = one;
 }
 
+/* The elements, each alone (its points' trial states and stresses are its own), on every
+ * core: the residual pass (keeping what the tangent needs if keep) or the tangent pass.
+ * The element and material work is about 85 % of an assembly (perf, default compaction).
+ * Dynamic chunks: on a shared machine one core may be busy with another job, and the
+ * other thread then takes more of the elements. */
+static void element_pass(cell_model *md, int tangent_pass, int keep)
+{
+  const cell_elem_ctx ec0 = elem_ctx(md);
+  const int nel = md->m->nelem;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    double ue[8];
+    elem_disp(md, e, ue);
+    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    if (tangent_pass) {
+      cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, md->eK + 64 * e);
+      continue;
+    }
+    memset(md->eupl + 9 * e, 0, 9 * sizeof(double));
+    md->erc[e] = cell_element_residual(&ec, md->eref + e, ue, md->gp + 4 * e, md->gpt + 4 * e,
+                                       md->ef + 8 * e, (double(*)[4])(md->sigt + 16 * e),
+                                       md->esf + e, keep ? md->etan + e : NULL);
+  }
+}
+
 int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode)
 {
   double t0 = cell_clock();
@@ -283,36 +321,13 @@ int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode)
   md->upl_sum = 0;
   md->tangent_due = 0;
   if (md->track_upl) memset(md->gupl, 0, md->neq * sizeof(double));
-  const cell_elem_ctx ec0 = elem_ctx(md, mode == CELL_ASM_TANGENT);
   const int keep = mode != CELL_ASM_RESIDUAL; /* the material's tangent, for K */
-  /* Two passes.  The elements, each alone (its points' trial states and stresses are its
-   * own), on every core: the element and material work is about 85 % of an assembly (perf,
-   * default compaction).  Then the scatter into the global arrays, serially in element
-   * order, so that every sum is formed in the same order as by one thread: results do not
-   * depend on the number of threads.  Dynamic chunks: on a shared machine one core may be
-   * busy with another job, and the other thread then takes more of the elements. */
+  /* Two passes: the elements (element_pass), then the scatter into the global arrays,
+   * serially in element order, so that every sum is formed in the same order as by one
+   * thread: results do not depend on the number of threads. */
+  element_pass(md, 0, keep);
   const int nel = m->nelem;
   const int want_upl = md->track_upl;
-#pragma omp parallel for schedule(dynamic, 16)
-  for (int e = 0; e < nel; e++) {
-    if (md->efailed[e]) continue;
-    double ue[8];
-    elem_disp(md, e, ue);
-    cell_elem_ctx ec = ec0;
-    int layer = m->eset[e] == CELL_SET_LAYER;
-    ec.mat = layer ? &md->mat_layer : &md->mat;
-    ec.in.damage = layer && md->damage_on;
-    double *upl = md->eupl + 9 * e;
-    memset(upl, 0, 9 * sizeof(double));
-    ec.upl = want_upl && ec.in.damage ? upl : NULL;
-    ec.in.length = md->lchar[e];
-    cell_elem_tan *tan = keep ? md->etan + e : NULL;
-    md->erc[e] = cell_element_residual(&ec, md->eref + e, ue, md->gp + 4 * e, md->gpt + 4 * e,
-                                       md->ef + 8 * e, (double(*)[4])(md->sigt + 16 * e),
-                                       md->esf + e, tan);
-    if (mode == CELL_ASM_TANGENT && md->erc[e] == CELL_ELEM_OK)
-      cell_element_tangent(&ec, md->eref + e, ue, tan, md->eK + 64 * e);
-  }
   int status = 0;
   for (int e = 0; e < nel; e++) {
     if (md->efailed[e]) continue;
@@ -340,10 +355,11 @@ int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode)
     if (cell_model_plane_live(md, p)) md->rhs[k] += md->pl[p].force;
     else md->rhs[k] = 0;
   }
-  if (mode == CELL_ASM_TANGENT && status == 0) scatter_tangent(md);
-  if (mode == CELL_ASM_DEFER && status == 0) md->tangent_due = 1;
+  md->tangent_due = keep && status == 0;
   md->n_assembly++;
   md->t_assembly += cell_clock() - t0;
+  /* the tangent at once: the deferred one completed (the same operations) */
+  if (mode == CELL_ASM_TANGENT) CW_CALL(cell_model_complete_tangent(md));
   return status;
 }
 
@@ -356,23 +372,7 @@ int cell_model_complete_tangent(cell_model *md)
 {
   if (!md->tangent_due) return 0;
   double t0 = cell_clock();
-  const cell_mesh *m = md->m;
-  const cell_elem_ctx ec0 = elem_ctx(md, 1);
-  const int nel = m->nelem;
-  const int want_upl = md->track_upl;
-#pragma omp parallel for schedule(dynamic, 16)
-  for (int e = 0; e < nel; e++) {
-    if (md->efailed[e]) continue;
-    double ue[8];
-    elem_disp(md, e, ue);
-    cell_elem_ctx ec = ec0;
-    int layer = m->eset[e] == CELL_SET_LAYER;
-    ec.mat = layer ? &md->mat_layer : &md->mat;
-    ec.in.damage = layer && md->damage_on;
-    ec.upl = want_upl && ec.in.damage ? md->eupl + 9 * e : NULL;
-    ec.in.length = md->lchar[e];
-    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, md->eK + 64 * e);
-  }
+  element_pass(md, 1, 1);
   scatter_tangent(md);
   md->tangent_due = 0;
   md->t_assembly += cell_clock() - t0;

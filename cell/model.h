@@ -169,8 +169,8 @@ typedef enum { CELL_ASM_RESIDUAL, CELL_ASM_TANGENT, CELL_ASM_DEFER } cell_asm_mo
 int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode);
 
 /* The tangent the last assembly deferred, at the same trial state and routing (nothing
- * may change in between; after any other assembly it does nothing).  The same matrix to
- * the bit as CELL_ASM_TANGENT.  Returns 0. */
+ * may change in between; after any other assembly it does nothing).  CELL_ASM_TANGENT
+ * is CELL_ASM_DEFER and this at once.  Returns 0. */
 int cell_model_complete_tangent(cell_model *md);
 
 /* Set the trial displacement of tied and prescribed dofs from the planes (exact

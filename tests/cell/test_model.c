@@ -212,10 +212,12 @@ static void test_assembly_threads(void **state)
 }
 
 /* The tangent Newton defers (CELL_ASM_DEFER, then cell_model_complete_tangent) is the
- * assembled one to the bit: matrix, residual, trial states, the pending ties' response
- * and the fracture process's gradient, in a compacted cell whose layer damages (damage
- * initiated everywhere, so that the element damage couples the points), with a
- * force-controlled plane and pending ties. */
+ * one formed at once to the bit: matrix, residual, trial states, the pending ties'
+ * response and the fracture process's gradient, with the tangent's arrays cleared in
+ * between (the residual pass forms none of them, and the completion forms all), in a
+ * compacted cell whose layer damages (damage initiated everywhere, so that the element
+ * damage couples the points), with a force-controlled plane and pending ties.  That the
+ * tangent is the derivative is test_global_tangent_fd's and test_element's. */
 static void test_deferred_tangent(void **state)
 {
   (void)state;
