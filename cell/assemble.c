@@ -192,8 +192,8 @@ int cell_model_plane_live(const cell_model *md, int p)
   return 0;
 }
 
-/* The element context of an assembly of md (mat, in.damage, in.length and upl are the
- * element's own, set in the loops). */
+/* The element context of an assembly of md (mat, in.damage, in.length and upl are each
+ * element's own: elem_ctx_at). */
 static cell_elem_ctx elem_ctx(const cell_model *md)
 {
   cell_elem_ctx ec = {.kind = md->kind, .fbar = 1, .element_damage = !md->sc->damage_point};
