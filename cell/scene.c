@@ -107,7 +107,8 @@ static double derive_layer_thickness(const cell_scene *s) { return s->radius / 3
  * arrests every few: the N = 1080, G = 0.002 probe-normal spent a flat 200 at increment
  * 304 and stopped at the minimum arc after 203 crack-tip failures (10.7 element shares);
  * with the budget unspent it completes on 219 jumps (session 17).  Coarser meshes keep
- * 200, which none of their runs has spent. */
+ * 200, which none of their runs has spent (the most in the N = 360 cohesion matrix and
+ * density sweep at 418a6c0: 110, G = 0.0003 at RD 0.979). */
 static double derive_crack_jumps(const cell_scene *s)
 {
   return fmax(200, ceil(200.0 * s->hoop_elements / 360));
