@@ -283,7 +283,8 @@ static void add_gradient(const elem_geo *G, const double e[4][5], double out[8])
 {
   for (int g = 0; g < 4; g++) {
     const double eFs = dot5(e[g], G->Fs[g]);
-    for (int a = 0; a < 8; a++) out[a] += G->alpha[g] * gdot(&G->k[g], a, e[g]) + G->al[g][a] * eFs;
+    for (int a = 0; a < 8; a++)
+      out[a] += G->alpha[g] * gdot(&G->k[g], a, e[g]) + G->al[g][a] * eFs;
   }
 }
 

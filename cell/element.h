@@ -78,9 +78,9 @@ typedef struct {
  * CELL_ELEM_CUT for a broken element. */
 int cell_element_reference(cw_kind kind, const double X[8], cell_elem_ref *r);
 
-/* Passes 1-3 (the arguments of cell_element, X by its reference data; ec->in.tangent is ignored: the material's
- * tangent is computed if and only if tan is not NULL).  ec->upl, if set, receives the
- * plastic displacement increment [8] and zeros [0..7]. */
+/* Passes 1-3 (the arguments of cell_element, X by its reference data).  ec->in.tangent
+ * is ignored: the material's tangent is computed if and only if tan is not NULL.
+ * ec->upl, if set, receives the plastic displacement increment [8] and zeros [0..7]. */
 int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
                           const mat_state old[4], mat_state trial[4], double f[8],
                           double sig[4][4], double *step_factor, cell_elem_tan *tan);
