@@ -182,6 +182,7 @@ void cell_model_impose(cell_model *md)
     }
   }
   for (int d = 0; d < ndof; d++) md->x[d] = m->X[d] + md->ut[d];
+  md->patch.local = 0; /* a new iterate: every element is assembled again */
 }
 
 int cell_model_plane_live(const cell_model *md, int p)
@@ -290,13 +291,13 @@ static void scatter_tangent(cell_model *md)
  * The element and material work is about 85 % of an assembly (perf, default compaction).
  * Dynamic chunks: on a shared machine one core may be busy with another job, and the
  * other thread then takes more of the elements. */
-static void element_pass(cell_model *md, int tangent_pass, int keep)
+static void element_pass(cell_model *md, int tangent_pass, int keep, const unsigned char *only)
 {
   const cell_elem_ctx ec0 = elem_ctx(md);
   const int nel = md->m->nelem;
 #pragma omp parallel for schedule(dynamic, 16)
   for (int e = 0; e < nel; e++) {
-    if (md->efailed[e]) continue;
+    if (md->efailed[e] || (only && !only[e])) continue;
     double ue[8];
     elem_disp(md, e, ue);
     const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
@@ -325,7 +326,10 @@ int cell_model_assemble_mode(cell_model *md, cell_asm_mode mode)
   /* Two passes: the elements (element_pass), then the scatter into the global arrays,
    * serially in element order, so that every sum is formed in the same order as by one
    * thread: results do not depend on the number of threads. */
-  element_pass(md, 0, keep);
+  /* after the predictor's local correction (or its undo) only the patch's elements moved */
+  const unsigned char *only = md->patch.local && keep ? md->patch.elem : NULL;
+  md->patch.local = 0;
+  element_pass(md, 0, keep, only);
   const int nel = m->nelem;
   const int want_upl = md->track_upl;
   int status = 0;
@@ -372,7 +376,7 @@ int cell_model_complete_tangent(cell_model *md)
 {
   if (!md->tangent_due) return 0;
   double t0 = cell_clock();
-  element_pass(md, 1, 1);
+  element_pass(md, 1, 1, NULL);
   scatter_tangent(md);
   md->tangent_due = 0;
   md->t_assembly += cell_clock() - t0;
@@ -437,4 +441,125 @@ void cell_model_live_increment(const cell_model *md, double *dz)
 {
   for (int d = 0; d < md->ndof; d++) dz[d] = md->ut[d] - md->u[d];
   for (int p = 0; p < 2; p++) dz[md->ndof + p] = md->pl[p].W - md->W_c[p];
+}
+
+/* ---- the predictor's local correction ----------------------------------------------------- */
+
+/* Gaussian elimination with partial pivoting of the n x n row-major system A x = b, x
+ * into b; 0 on a zero pivot (A and b are then spoilt). */
+static int dense_solve(int n, double *A, double *b)
+{
+  for (int k = 0; k < n; k++) {
+    int piv = k;
+    for (int i = k + 1; i < n; i++)
+      if (fabs(A[(size_t)i * n + k]) > fabs(A[(size_t)piv * n + k])) piv = i;
+    const double akk = A[(size_t)piv * n + k];
+    if (!(fabs(akk) > 0) || !isfinite(akk)) return 0;
+    if (piv != k) {
+      for (int j = k; j < n; j++) {
+        const double t = A[(size_t)k * n + j];
+        A[(size_t)k * n + j] = A[(size_t)piv * n + j];
+        A[(size_t)piv * n + j] = t;
+      }
+      const double t = b[k];
+      b[k] = b[piv];
+      b[piv] = t;
+    }
+    for (int i = k + 1; i < n; i++) {
+      const double f = A[(size_t)i * n + k] / akk;
+      if (f == 0) continue;
+      for (int j = k + 1; j < n; j++) A[(size_t)i * n + j] -= f * A[(size_t)k * n + j];
+      b[i] -= f * b[k];
+    }
+  }
+  for (int k = n - 1; k >= 0; k--) {
+    double s = b[k];
+    for (int j = k + 1; j < n; j++) s -= A[(size_t)k * n + j] * b[j];
+    b[k] = s / A[(size_t)k * n + k];
+  }
+  return 1;
+}
+
+/* Does element e have a node marked at least `level` (1: a seed; 2: in the patch)? */
+static int elem_marked(const cell_model *md, int e, int level)
+{
+  const int *cn = md->m->conn + 4 * e, *mark = md->patch.mark;
+  for (int a = 0; a < 4; a++)
+    if (mark[cn[a]] && mark[cn[a]] <= level) return 1;
+  return 0;
+}
+
+int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree)
+{
+  const cell_mesh *m = md->m;
+  int *mark = md->patch.mark, *eq = md->patch.eq;
+  *nfree = 0;
+  if (!md->tangent_due) return CW_ERROR(CW_ERR_INTERNAL, "patch: the iterate kept no tangents");
+  memset(mark, 0, md->nnode * sizeof(int));
+  int seeds = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (((md->route[d] == d && fabs(md->rhs[d]) > rmax) || md->pend[d] != 0) && !mark[d / 2])
+      mark[d / 2] = 1, seeds++;
+  if (!seeds) return 0;
+  for (int e = 0; e < m->nelem; e++)
+    if (!md->efailed[e] && elem_marked(md, e, 1))
+      for (int a = 0; a < 4; a++)
+        if (!mark[m->conn[4 * e + a]]) mark[m->conn[4 * e + a]] = 2;
+  for (int e = 0; e < m->nelem; e++) md->patch.elem[e] = !md->efailed[e] && elem_marked(md, e, 2);
+  int n = 0;
+  for (int d = 0; d < md->ndof; d++) eq[d] = md->route[d] == d && mark[d / 2] ? n++ : -1;
+  if (n == 0 || n > max_eq) return 0;
+  if (md->patch.cap < max_eq) {
+    free(md->patch.K);
+    free(md->patch.b);
+    md->patch.K = md->patch.b = NULL;
+    md->patch.cap = 0;
+    CW_CALLOC(md->patch.K, (size_t)max_eq * max_eq);
+    CW_CALLOC(md->patch.b, max_eq);
+    md->patch.cap = max_eq;
+  }
+  double *K = md->patch.K, *b = md->patch.b;
+  memset(K, 0, (size_t)n * n * sizeof(double));
+  for (int d = 0; d < md->ndof; d++)
+    if (eq[d] >= 0) b[eq[d]] = -md->rhs[d];
+  /* the rows of the patch's dofs: every element holding one of its nodes */
+  const cell_elem_ctx ec0 = elem_ctx(md);
+  for (int e = 0; e < m->nelem; e++) {
+    if (!md->patch.elem[e]) continue;
+    double ue[8], Ke[64];
+    int dofs[8];
+    elem_disp(md, e, ue);
+    elem_dofs(md, e, dofs);
+    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, Ke);
+    for (int i = 0; i < 8; i++) {
+      const int r = eq[dofs[i]];
+      if (r < 0) continue;
+      for (int j = 0; j < 8; j++) {
+        const int c = eq[dofs[j]];
+        if (c >= 0) K[(size_t)r * n + c] += Ke[8 * i + j];
+        else b[r] -= Ke[8 * i + j] * md->pend[dofs[j]];
+      }
+    }
+  }
+  if (!dense_solve(n, K, b)) return 0;
+  memcpy(md->patch.ut, md->ut, md->ndof * sizeof(double));
+  memcpy(md->patch.pend, md->pend, md->ndof * sizeof(double));
+  for (int d = 0; d < md->ndof; d++)
+    if (eq[d] >= 0) md->ut[d] += b[eq[d]];
+  cell_model_pend_clear(md); /* the pending ties are on their planes now */
+  cell_model_impose(md);
+  md->patch.local = 1;
+  *nfree = n;
+  return 0;
+}
+
+void cell_model_patch_undo(cell_model *md)
+{
+  memcpy(md->ut, md->patch.ut, md->ndof * sizeof(double));
+  memcpy(md->pend, md->patch.pend, md->ndof * sizeof(double));
+  md->npend = 0;
+  for (int d = 0; d < md->ndof; d++) md->npend += md->pend[d] != 0;
+  cell_model_impose(md);
+  md->patch.local = 1;
 }

@@ -11,11 +11,11 @@
 
 static const cell_con_props PROPS[] = {
     [CELL_CON_POSITION] = {.merit_search = 1, .blowup_guard = 1, .step_limit = 1,
-                           .predictor_iterate = 0, .load_plane = 0},
+                           .predictor_iterate = 0, .load_plane = 0, .patch = 1},
     [CELL_CON_ARC] = {.merit_search = 0, .blowup_guard = 0, .step_limit = 0,
-                      .predictor_iterate = 1, .load_plane = 1},
+                      .predictor_iterate = 1, .load_plane = 1, .patch = 0},
     [CELL_CON_PROCESS] = {.merit_search = 0, .blowup_guard = 0, .step_limit = 0,
-                          .predictor_iterate = 1, .load_plane = 1},
+                          .predictor_iterate = 1, .load_plane = 1, .patch = 0},
 };
 
 const cell_con_props *cell_con_props_of(cell_con_kind kind) { return &PROPS[kind]; }

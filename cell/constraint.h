@@ -28,6 +28,8 @@ typedef struct {
                              is neither released nor tested for convergence */
   int load_plane;         /* the driven plane's force is an unknown: the plane must hold a
                              node (else CELL_NEWTON_NO_DRIVE) */
+  int patch;              /* the first iterate, an extrapolation, may be corrected locally
+                             where its residual is large (newton.c, opts.patch_tol) */
 } cell_con_props;
 
 const cell_con_props *cell_con_props_of(cell_con_kind kind);

@@ -143,6 +143,11 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
   for (int k = 0; k < 4; k++) CW_CALLOC(md->work[k], md->neq);
   CW_CALLOC(md->gupl, md->neq);
   CW_CALLOC(md->rpend, md->neq);
+  CW_CALLOC(md->patch.mark, nn);
+  CW_CALLOC(md->patch.eq, ndof);
+  CW_CALLOC(md->patch.ut, ndof);
+  CW_CALLOC(md->patch.pend, ndof);
+  CW_CALLOC(md->patch.elem, ne);
 
   /* CHOLMOD where the tangent is symmetric: Hencky elasticity without plasticity or
    * damage has a potential, and the F-bar form used is variational; otherwise GMRES on
@@ -207,6 +212,13 @@ void cell_model_destroy(cell_model **pmd)
   free(md->dz);
   for (int k = 0; k < 4; k++) free(md->work[k]);
   free(md->gupl);
+  free(md->patch.mark);
+  free(md->patch.eq);
+  free(md->patch.ut);
+  free(md->patch.pend);
+  free(md->patch.K);
+  free(md->patch.b);
+  free(md->patch.elem);
   free(md);
   *pmd = NULL;
 }

@@ -97,6 +97,17 @@ typedef struct cell_model {
   double *esf;              /* [nelem] ... their step factors */
   int *erc;                 /* [nelem] ... their outcomes */
   int *diag;                /* [neq] position of each diagonal entry */
+  struct {                  /* the predictor's local correction (cell_model_patch_relax) */
+    int *mark;              /* [nnode] 1 a seed, 2 a node sharing an element with one */
+    int *eq;                /* [ndof] the patch's equation of a free dof, else -1 */
+    double *ut, *pend;      /* [ndof] the iterate before the correction, for the undo */
+    double *K, *b;          /* the dense patch system, up to cap equations */
+    int cap;
+    unsigned char *elem;    /* [nelem] the elements holding a node of the patch */
+    int local;              /* the next assembly recomputes only those: the others' results
+                               stand, their displacements unchanged (set by the correction
+                               and its undo, cleared by cell_model_impose and assemblies) */
+  } patch;
   cell_linsolve *ls;
   cell_ls_kind ls_kind;
 

@@ -22,6 +22,18 @@ void cell_model_pend_new_ties(cell_model *md);
 void cell_model_pend_scale(cell_model *md, double s);
 void cell_model_pend_clear(cell_model *md);
 
+/* The predictor's local correction (newton.c says when).  Seeds: the nodes with a free
+ * dof whose residual exceeds rmax, and the nodes tied since the last update whose way onto
+ * the plane is still to go (md->pend).  The free dofs of the seeds and of every node that
+ * shares an element with a seed are solved for, on the element tangents of this iterate
+ * (its assembly must have kept them: CELL_ASM_DEFER or TANGENT), with every other dof
+ * held and the pending ties taken onto their planes:
+ *   K_pp dz_p = -(r_p + K_pc pend_c).
+ * *nfree: the equations solved (0: no seed, more than max_eq of them, or a zero pivot; the
+ * iterate is then unchanged).  cell_model_patch_undo restores the iterate before it. */
+int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree);
+void cell_model_patch_undo(cell_model *md);
+
 /* Dot product over the live equations (free dofs and live planes). */
 double cell_model_live_dot(const cell_model *md, const double *a, const double *b);
 

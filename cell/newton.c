@@ -220,6 +220,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
   double s = 1, merit_prev = 0, r0 = -1;
   int released_at = 0; /* the iteration of the last release (solver_opts.c: release_budget) */
   int have_dir = 0, tries = 0, first = 1;
+  int patched = 0; /* the first iterate's local correction: 1 just made, 2 done with */
   iterate from = {{0, 0}, {0, 0}};
   cell_newton_iterate shown = {.kind = CELL_ITERATE_UPDATE, .step = 0, .moved = -1};
   for (;;) {
@@ -231,6 +232,14 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
      * line search rejects or whose release re-routes the system */
     int rc = cell_model_assemble_mode(md, CELL_ASM_DEFER);
     if (rc < 0) return rc;
+    if (patched == 1) {
+      patched = 2;
+      /* the correction inverted an element: on from the predictor as it was */
+      if (rc == CELL_ASSEMBLY_DOMAIN) {
+        cell_model_patch_undo(md);
+        continue;
+      }
+    }
     double fs = 0, rn = INFINITY, merit = INFINITY;
     int worst = -1;
     if (rc != CELL_ASSEMBLY_DOMAIN) {
@@ -254,6 +263,27 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     if (!isfinite(rn)) return finish(res, CELL_NEWTON_NAN, o);
     have_dir = 0;
     tries = 0;
+    /* The extrapolated predictor repeats the last increment everywhere, also the jump onto
+     * the plane of the nodes that increment tied: the layer node beneath such a node is
+     * pushed on by that jump, a residual of the force scale's order at one node
+     * (compaction at N = 1080: 1.0, in nearly every increment).  The global update that
+     * answers it moves the soft plastic zone and unloads a thousand Gauss points, which
+     * the next iterates load again.  Solved for locally first, on the patch of elements
+     * around the worst nodes and the new ties, the residual is gone before the first
+     * global update (solver_opts.c: patch_tol).  Not where the layer damages: there the
+     * large residuals are the crack tip's, whose softening tangent throws a local
+     * solve far. */
+    if (first && !patched && pr->patch && !md->damage_on && o->patch_tol > 0 &&
+        rn > o->patch_tol) {
+      int neq_patch;
+      CW_CALL(cell_model_patch_relax(md, o->patch_tol * fs, o->patch_max_eq, &neq_patch));
+      patched = neq_patch > 0 ? 1 : 2;
+      if (neq_patch > 0) {
+        shown = (cell_newton_iterate){.kind = CELL_ITERATE_PATCH, .patch_eq = neq_patch,
+                                      .moved = -1};
+        continue;
+      }
+    }
     const int test = !(pr->predictor_iterate && first);
     int released = 0;
     for (int p = 0; p < 2 && rn <= o->tol_release && test && !md->npend; p++) {

@@ -69,7 +69,8 @@ const char *cell_newton_result_text(const cell_newton_result *r, char *buf, size
 typedef enum {
   CELL_ITERATE_UPDATE,    /* after an update (full, or shortened to the update limit) */
   CELL_ITERATE_BACKTRACK, /* after halving the last update */
-  CELL_ITERATE_RELEASE    /* after releasing tensile tied nodes (no new update) */
+  CELL_ITERATE_RELEASE,   /* after releasing tensile tied nodes (no new update) */
+  CELL_ITERATE_PATCH      /* after the predictor's local correction (no new update) */
 } cell_iterate_kind;
 
 typedef struct cell_newton_iterate {
@@ -87,6 +88,7 @@ typedef struct cell_newton_iterate {
   double reach;            /* an update's largest nodal component over half an element,
                               before the update limit shortened it (0: none) */
   int moved;               /* ... and its node (-1: none) */
+  int patch_eq;            /* CELL_ITERATE_PATCH: the equations the correction solved */
 } cell_newton_iterate;
 
 typedef enum { CELL_CON_POSITION, CELL_CON_ARC, CELL_CON_PROCESS } cell_con_kind;

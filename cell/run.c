@@ -124,10 +124,12 @@ static void newton_monitor(void *ctx, cell_stage_id stage, int inc, const cell_n
   (void)ctx;
   static const char *const led[] = {[CELL_ITERATE_UPDATE] = "update",
                                     [CELL_ITERATE_BACKTRACK] = "backtrack",
-                                    [CELL_ITERATE_RELEASE] = "release"};
+                                    [CELL_ITERATE_RELEASE] = "release",
+                                    [CELL_ITERATE_PATCH] = "patch"};
   printf("%-16s %5d  newton     it %2d  |r| %.3e  %-9s", cell_stage_name(stage), inc,
          it->iteration, it->residual, led[it->kind]);
   if (it->kind == CELL_ITERATE_RELEASE) printf("          tied -%-3d", it->released);
+  else if (it->kind == CELL_ITERATE_PATCH) printf(" eq %-5d tied +0  ", it->patch_eq);
   else printf(" s %.3f  tied +%-3d", it->step, it->activated);
   printf("  tied %4d  plastic %6d  worst ", it->tied, it->plastic);
   char worst[24] = "plane";

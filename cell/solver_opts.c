@@ -59,6 +59,22 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
        * copies (probe-normal 4095-5559) against 6020 (3009-3179) */
       .update_limit = 0.25,
       .update_limit_damage = 1,
+      /* The predictor's local correction (newton.c) where the first iterate's residual
+       * exceeds a tenth of the force scale.  Compaction to RD 0.90, one thread, three
+       * copies each (solver.step_plastic 4.95e-4 / 5e-4 / 5.05e-4), Newton iterations
+       * without -> with it: N = 120 717 / 705 / 692 -> 697 / 688 / 669; N = 360 1095 /
+       * 1083 / 1081 -> 971 / 973 / 945; N = 1080 1851 / 1876 / 1894 -> 1673 / 1646 /
+       * 1681.  Fy the same to 8 digits at N = 120 and 360, within 5e-5 (the path's
+       * scatter) at N = 1080.  A threshold of 0.05 did as well (1702 against 1694 at N =
+       * 1080, in a version whose patch the new ties did not seed); a second ring of
+       * elements did worse (1755), and so did repeating the correction up to three times
+       * (1992, 38 cuts).  In the damaging stages it cost more than it saved (that version,
+       * the default life, five copies: unloading 547 and probe-normal 2447 iterations on
+       * the mean, against 444 and 2118), so it stays out of them.  A patch has 26-112
+       * equations at N = 1080 (median 37); the cap only keeps a residual spread over the
+       * body from becoming a dense solve (README, "The predictor's local correction") */
+      .patch_tol = 0.1,
+      .patch_max_eq = 400,
       /* the last increment scaled by dl / its growth: never more than doubled, never
        * below a tenth (the growth of a nearly arrested crack is tiny) */
       .process_ratio_min = 0.1,

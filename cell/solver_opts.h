@@ -42,6 +42,9 @@ typedef struct {
   double update_limit;    /* position control: an update moving a node by more than this
                              many half elements is shortened to that ... */
   double update_limit_damage; /* ... this many in a stage with damage */
+  double patch_tol;       /* position control without damage: a first iterate whose
+                             residual exceeds this is corrected locally first (0: never) */
+  int patch_max_eq;       /* ... unless the correction has more equations than this */
   double process_ratio_min, process_ratio_max; /* fracture-process predictor: the last
                                   increment scaled by dl / its growth, clamped to these */
   double process_nudge;   /* ... without a usable last increment: the plane moves this

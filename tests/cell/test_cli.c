@@ -2109,8 +2109,8 @@ static void test_monitor_report(void **state)
 /* --monitor=newton: the step decisions and, before each, one line per Newton iterate.  Each
  * Newton solve starts at iteration 0; an accepted increment's last iterate is converged
  * (|r| at most the default solver.tol_force, 1e-5 in cell/scene.c) and its iteration number
- * is the accept line's count; a release or backtrack line adds no iteration (the same
- * number as the line before it); an update line names its largest nodal move in half
+ * is the accept line's count; a release, backtrack or patch line (the predictor's local
+ * correction) adds no iteration (the same number as the line before it); an update line names its largest nodal move in half
  * elements, consistent with its length. */
 static void test_monitor_newton(void **state)
 {
@@ -2139,7 +2139,9 @@ static void test_monitor_newton(void **state)
       newton++;
       if (sscanf(line, "%*s %*d newton it %d |r| %lf %31s", &it, &r, led) != 3) bad++;
       else {
-        if (strcmp(led, "update") && strcmp(led, "backtrack") && strcmp(led, "release")) bad++;
+        if (strcmp(led, "update") && strcmp(led, "backtrack") && strcmp(led, "release") &&
+            strcmp(led, "patch"))
+          bad++;
         if (strcmp(led, "update") && it != prev_it) bad++;           /* no new iteration */
         if (!strcmp(led, "update") && it != 0 && it != prev_it + 1) bad++;
         if (!strcmp(led, "update") && it > 0) {

@@ -16,6 +16,7 @@
 #endif
 
 #include "model.h"
+#include "model_impl.h"
 #include "newton.h"
 #include "stage.h"
 
@@ -275,6 +276,107 @@ static void test_deferred_tangent(void **state)
   cell_mesh_destroy(&m);
 }
 
+/* The predictor's local correction (cell_model_patch_relax) solves the linearized
+ * equations of its patch exactly.  A compacted elastic cell with one interior node moved
+ * by eps: the patch around it takes the node back to the equilibrium, to O(eps^2), and
+ * its equations are balanced after it; the assembly after it, which recomputes only the
+ * patch's elements, is the full one bit for bit; the undo restores the moved iterate.
+ * A tied node still eps from its plane (pend): the correction puts it on the plane and
+ * leaves the body, already in equilibrium with it there, where it is. */
+static void test_patch_correction(void **state)
+{
+  (void)state;
+  cell_scene s;
+  small_scene(&s, CW_PLANE_STRAIN, 0);
+  cell_mesh *m;
+  cell_model *md;
+  assert_int_equal(cell_mesh_create(&s, &m), 0);
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  compact(md, -0.02, 3);
+  const size_t nu = md->ndof * sizeof(double);
+  double *moved = malloc(nu);
+  assert_non_null(moved);
+  /* an interior node of the core, free in both directions */
+  int n0 = -1;
+  for (int n = 0; n < md->nnode && n0 < 0; n++)
+    if (md->route[2 * n] == 2 * n && md->route[2 * n + 1] == 2 * n + 1 && !md->held[n]) {
+      int on_arc = 0;
+      for (int k = 0; k < m->n_arc; k++) on_arc |= m->arc[k] == n;
+      if (!on_arc) n0 = n;
+    }
+  assert_true(n0 >= 0);
+  const double eps = 1e-6 * s.radius;
+  md->ut[2 * n0] += eps;
+  md->ut[2 * n0 + 1] -= 0.5 * eps;
+  cell_model_impose(md);
+  memcpy(moved, md->ut, nu);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  double r0 = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r0 = fmax(r0, fabs(md->rhs[d]));
+  int neq = 0;
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &neq), 0);
+  assert_true(neq >= 2 && neq < md->ndof / 4);
+  double back = 0;
+  for (int d = 0; d < md->ndof; d++) back = fmax(back, fabs(md->ut[d] - md->u[d]));
+  assert_true(back < 1e-4 * eps);
+  /* the next assembly recomputes the patch's elements only: the same as all of them */
+  const size_t nr = md->neq * sizeof(double), ns = md->ngp * sizeof(mat_state);
+  double *r_local = malloc(nr);
+  mat_state *s_local = malloc(ns);
+  assert_true(r_local && s_local);
+  assert_int_equal(md->patch.local, 1);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assert_int_equal(md->patch.local, 0);
+  memcpy(r_local, md->rhs, nr), memcpy(s_local, md->gpt, ns);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assert_memory_equal(r_local, md->rhs, nr);
+  assert_memory_equal(s_local, md->gpt, ns);
+  free(r_local), free(s_local);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_RESIDUAL), 0);
+  double rp = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->patch.eq[d] >= 0) rp = fmax(rp, fabs(md->rhs[d]));
+  assert_true(rp < 1e-4 * r0);
+  cell_model_patch_undo(md);
+  assert_memory_equal(moved, md->ut, nu);
+
+  /* a tied node of the top plane with its way still to go: eps off the plane, the body
+   * around it where the node on the plane holds it.  The linearized patch equations are
+   * then balanced by the node's way alone (K_pc pend_c against the residual of the node's
+   * offset): the correction leaves the body where it is and puts the node on the plane;
+   * with the pending term of the wrong sign or missing, it would move the body by O(eps) */
+  memcpy(md->ut, md->u, nu);
+  int d0 = -1;
+  for (int k = m->n_arc / 2; k < m->n_arc && d0 < 0; k++)
+    if (md->ct->tied[BC_TOP][k]) d0 = 2 * m->arc[k] + 1;
+  assert_true(d0 >= 0);
+  md->pend[d0] = eps;
+  md->npend = 1;
+  cell_model_impose(md);
+  assert_true(fabs(md->ut[d0] - md->u[d0] + eps) < 1e-3 * eps);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  double r1 = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r1 = fmax(r1, fabs(md->rhs[d]));
+  assert_true(r1 > 0.01 * r0); /* the offset of one node by eps, as r0 */
+  assert_int_equal(cell_model_patch_relax(md, INFINITY, 400, &neq), 0);
+  assert_true(neq > 0);
+  assert_int_equal(md->npend, 0);
+  assert_true(md->ut[d0] == bc_plane_position(&md->pl[BC_TOP]) - m->X[d0]);
+  back = 0;
+  for (int d = 0; d < md->ndof; d++) back = fmax(back, fabs(md->ut[d] - md->u[d]));
+  assert_true(back < 1e-4 * eps);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_RESIDUAL), 0);
+  rp = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->patch.eq[d] >= 0) rp = fmax(rp, fabs(md->rhs[d]));
+  assert_true(rp < 1e-4 * r1);
+  free(moved);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
 /* Contact invariants after every increment of a compaction against both planes: tied
  * nodes lie on their plane to round-off, no free node penetrates, the reaction of each
  * plane is the sum of its nodal contact forces and balances the internal forces, and a
@@ -526,6 +628,7 @@ int main(void)
       cmocka_unit_test(test_global_tangent_fd),
       cmocka_unit_test(test_assembly_threads),
       cmocka_unit_test(test_deferred_tangent),
+      cmocka_unit_test(test_patch_correction),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
       cmocka_unit_test(test_crack_tip_failure),
