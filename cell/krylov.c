@@ -6,9 +6,10 @@
  * an earlier tangent is then an excellent preconditioner for the current one: GMRES
  * reaches the accuracy of a direct solve in a handful of iterations, each a
  * matrix-vector product and two triangular solves, which costs a small fraction of a new
- * factorization.  Newton keeps its quadratic convergence because the linear systems are
- * solved to a tolerance far below the Newton tolerance (Eisenstat-Walker would allow a
- * looser one; we prefer the exact Newton path).
+ * factorization.  How accurately each system is solved is the caller's choice: position
+ * control solves to a tolerance relative to Newton's residual (an Eisenstat-Walker
+ * forcing term, solver_opts.c: forcing), the arc and the fracture process to
+ * solver.krylov_rtol.
  */
 #include <math.h>
 #include <stdlib.h>
