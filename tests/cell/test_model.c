@@ -70,6 +70,17 @@ static void compact(cell_model *md, double w, int n)
   }
 }
 
+/* The cell of small_scene (kept in *s: the model borrows it), compacted by the top plane
+ * to W_top = w in n increments. */
+static void compacted(cell_scene *s, cw_kind kind, double sigma_y, double w, int n,
+                      cell_mesh **m, cell_model **md)
+{
+  small_scene(s, kind, sigma_y);
+  assert_int_equal(cell_mesh_create(s, m), 0);
+  assert_int_equal(cell_model_create(s, *m, md), 0);
+  compact(*md, w, n);
+}
+
 /* Column k of the reduced tangent by central differences of the reduced residual, with
  * the routing and the contact set frozen. */
 static void fd_column(cell_model *md, int k, double h, double *col)
@@ -98,12 +109,9 @@ static void fd_column(cell_model *md, int k, double h, double *col)
 static void global_tangent(cw_kind kind, double sigma_y)
 {
   cell_scene s;
-  small_scene(&s, kind, sigma_y);
   cell_mesh *m;
   cell_model *md;
-  assert_int_equal(cell_mesh_create(&s, &m), 0);
-  assert_int_equal(cell_model_create(&s, m, &md), 0);
-  compact(md, -0.06, 6);
+  compacted(&s, kind, sigma_y, -0.06, 6, &m, &md);
   /* the top plane under force control, 3 % above its current reaction: its equation is
    * live and the tied nodes are routed to it.  The tangent is checked at the solution of
    * that (uncommitted) increment: its plastic points are loading, away from the kink of
@@ -223,12 +231,9 @@ static void test_deferred_tangent(void **state)
 {
   (void)state;
   cell_scene s;
-  small_scene(&s, CW_PLANE_STRAIN, 1);
   cell_mesh *m;
   cell_model *md;
-  assert_int_equal(cell_mesh_create(&s, &m), 0);
-  assert_int_equal(cell_model_create(&s, m, &md), 0);
-  compact(md, -0.06, 6);
+  compacted(&s, CW_PLANE_STRAIN, 1, -0.06, 6, &m, &md);
   for (int e = 0; e < m->nelem; e++)
     if (m->eset[e] == CELL_SET_LAYER)
       for (int g = 0; g < 4; g++) md->gp[4 * e + g].omega = 1.5;
@@ -287,12 +292,9 @@ static void test_patch_correction(void **state)
 {
   (void)state;
   cell_scene s;
-  small_scene(&s, CW_PLANE_STRAIN, 0);
   cell_mesh *m;
   cell_model *md;
-  assert_int_equal(cell_mesh_create(&s, &m), 0);
-  assert_int_equal(cell_model_create(&s, m, &md), 0);
-  compact(md, -0.02, 3);
+  compacted(&s, CW_PLANE_STRAIN, 0, -0.02, 3, &m, &md);
   const size_t nu = md->ndof * sizeof(double);
   double *moved = malloc(nu);
   assert_non_null(moved);
