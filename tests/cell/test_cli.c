@@ -102,6 +102,7 @@ typedef struct {
   void (*on_trigger)(void *); /* if set, called at the trigger instead of the signal */
   void *trigger_ctx;
   double signal_at;      /* > 0: send trigger_sig this many seconds after the start */
+  double trigger_delay;  /* > 0: the trigger text sends trigger_sig this much later */
   double start_after;    /* cmd_run_all: start this many seconds after the others */
   /* what came */
   buffer out, err;
@@ -332,7 +333,13 @@ static void cmd_run_all(cmd *const *cs, int n)
       ssize_t r = read(*fd, chunk, sizeof chunk);
       if (r > 0) buf_add(kind[k] == 1 ? &c->out : &c->err, chunk, (size_t)r);
       else if (r == 0 || errno != EINTR) close_fd(fd);
-      if (kind[k] == 2 && c->trigger && !c->triggered && strstr(err_of(c), c->trigger)) {
+      if (kind[k] == 2 && c->trigger && !c->triggered && strstr(err_of(c), c->trigger) &&
+          c->trigger_delay > 0) {
+        /* the text schedules the signal (signal_at) rather than sending it */
+        c->signal_at = now() - c->t0 + c->trigger_delay;
+        c->trigger = NULL;
+      } else if (kind[k] == 2 && c->trigger && !c->triggered &&
+                 strstr(err_of(c), c->trigger)) {
         if (c->on_trigger) c->on_trigger(c->trigger_ctx);
         else kill(c->pid, c->trigger_sig);
         c->triggered = 1;
@@ -1825,12 +1832,14 @@ static void test_resume(void **state)
   expect_dir_is(&b, t->dir, "u.h5 u.xdmf k.h5 k.xdmf k.h5.resume");
   finish(&b);
   cmd_free(&b);
-  /* resumed, and killed (SIGKILL) a little later */
+  /* resumed, and killed (SIGKILL) a little after it says where it goes on from (a kill
+   * at a fixed time could come before that, on a loaded machine: 0.2 s once did) */
   cmd c;
   cmd_init(&c);
   cmd_args(&c, bin(), "run", "--resume", k, (char *)NULL);
   c.timeout = 120;
-  c.signal_at = T / 4;
+  c.trigger = "goes on from its checkpoint after increment";
+  c.trigger_delay = T / 4;
   c.trigger_sig = SIGKILL;
   cmd_run(&c);
   expect(&c, c.triggered && c.signo == SIGKILL, "SIGKILL sent and taken (exit %d, signal %d)",

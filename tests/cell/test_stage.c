@@ -314,7 +314,7 @@ static void dep_event(void *ctx, const cell_step_event *ev)
 /* Lives at N = 24 that between them reach crack jumps, the arc past the probe's peak,
  * its return to displacement control and crack-tip failures (G = 0.006 with the crack
  * jumps, G = 0.002 without: a stall at a recognized mechanism then fails its crack tip)
- * and a running crack (G = 0.002 with the jumps): every increment, cut and switch the
+ * and a running crack (G = 0.0021 with the jumps): every increment, cut and switch the
  * stage counts is one monitor event, and one END per stage.  The lives were found with
  * solver.tol_force 1e-8 (the default until session 17) and keep it: where Newton may stop
  * decides the path, and with 1e-5 the third life's crack no longer ran. */
@@ -393,11 +393,12 @@ static void test_monitor_account(void **state)
   int total[CELL_COUNT_N] = {0}, running[2] = {0}, restarts[2] = {0};
   account_life(0.006, 200, 0, total, running, restarts);
   account_life(0.002, 0, 0, total, running, restarts);
-  /* G = 0.002 with crack jumps, restarting with the stage's whole step (restart_step 1,
-   * the default before session 16): its probes' cracks run, jump after jump (12 cuts of
+  /* G = 0.0021 with crack jumps, restarting with the stage's whole step (restart_step 1,
+   * the default before session 16): its probes' cracks run, jump after jump (11 cuts of
    * a running crack measured).  With the default half step the restarts pass and no
-   * crack runs at N = 24 */
-  account_life(0.002, 200, 1, total, running, restarts);
+   * crack runs at N = 24.  G was 0.002 until the predictor's local correction changed
+   * the compaction's path (fa8f197): that crack no longer ran; 0.0018-0.0021 run */
+  account_life(0.0021, 200, 1, total, running, restarts);
   print_message("running crack: %d cuts, %d not followed by a remedy\n", running[0], running[1]);
   print_message("restarts after a jump or a crack tip: %d at restart_step, %d not\n",
                 restarts[0], restarts[1]);
