@@ -269,10 +269,10 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
      * (compaction at N = 1080: 1.0, in nearly every increment).  The global update that
      * answers it moves the soft plastic zone and unloads a thousand Gauss points, which
      * the next iterates load again.  Solved for locally first, on the patch of elements
-     * around the worst nodes and the new ties, the residual is gone before the first
-     * global update (solver_opts.c: patch_tol).  Not where the layer damages: there the
-     * large residuals are the crack tip's, whose softening tangent throws a local
-     * solve far. */
+     * around the worst nodes and the new ties, most of it is gone before the first global
+     * update (1.0 -> 0.17, solver_opts.c: patch_tol).  Not where the layer damages:
+     * there the large residuals are the crack tip's, whose softening tangent throws a
+     * local solve far. */
     if (first && !patched && pr->patch && !md->damage_on && o->patch_tol > 0 &&
         rn > o->patch_tol) {
       int neq_patch;

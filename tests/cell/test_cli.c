@@ -2119,8 +2119,8 @@ static void test_monitor_report(void **state)
  * Newton solve starts at iteration 0; an accepted increment's last iterate is converged
  * (|r| at most the default solver.tol_force, 1e-5 in cell/scene.c) and its iteration number
  * is the accept line's count; a release, backtrack or patch line (the predictor's local
- * correction) adds no iteration (the same number as the line before it); an update line names its largest nodal move in half
- * elements, consistent with its length. */
+ * correction) adds no iteration (the same number as the line before it); an update line
+ * names its largest nodal move in half elements, consistent with its length. */
 static void test_monitor_newton(void **state)
 {
   tcase *t = *state;
