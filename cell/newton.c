@@ -270,11 +270,13 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
      * answers it moves the soft plastic zone and unloads a thousand Gauss points, which
      * the next iterates load again.  Solved for locally first, on the patch of elements
      * around the worst nodes and the new ties, most of it is gone before the first global
-     * update (1.0 -> 0.17, solver_opts.c: patch_tol).  Not where the layer damages:
-     * there the large residuals are the crack tip's, whose softening tangent throws a
-     * local solve far. */
+     * update (1.0 -> 0.17, solver_opts.c: patch_tol).  An iterate with new ties still
+     * to go onto their plane is corrected whatever its residual: the residual does not
+     * show their way (a stage's first increment: 0, with 44 nodes up to 2e-3 R through
+     * the plane at N = 1080).  Not where the layer damages: there the large residuals
+     * are the crack tip's, whose softening tangent throws a local solve far. */
     if (first && !patched && pr->patch && !md->damage_on && o->patch_tol > 0 &&
-        rn > o->patch_tol) {
+        (rn > o->patch_tol || md->npend > 0)) {
       int neq_patch;
       CW_CALL(cell_model_patch_relax(md, o->patch_tol * fs, o->patch_max_eq, &neq_patch));
       patched = neq_patch > 0 ? 1 : 2;

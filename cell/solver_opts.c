@@ -72,7 +72,11 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
        * the default life, five copies: unloading 547 and probe-normal 2447 iterations on
        * the mean, against 444 and 2118), so it stays out of them.  A patch has 26-112
        * equations at N = 1080 (median 37); the cap only keeps a residual spread over the
-       * body from becoming a dense solve (README, "The predictor's local correction") */
+       * body from becoming a dense solve (README, "The predictor's local correction").
+       * An iterate with new ties still to go onto their plane is corrected whatever its
+       * residual (a stage's first increment has none): three copies each, N = 360 917 /
+       * 919 / 902 against 971 / 973 / 945, N = 1080 1609 / 1593 / 1614 against 1673 /
+       * 1646 / 1681, and the first increment's cuts gone */
       .patch_tol = 0.1,
       .patch_max_eq = 400,
       /* the last increment scaled by dl / its growth: never more than doubled, never

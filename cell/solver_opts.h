@@ -43,7 +43,8 @@ typedef struct {
                              many half elements is shortened to that ... */
   double update_limit_damage; /* ... this many in a stage with damage */
   double patch_tol;       /* position control without damage: a first iterate whose
-                             residual exceeds this is corrected locally first (0: never) */
+                             residual exceeds this, or that has new ties still to go onto
+                             their plane, is corrected locally first (0: never) */
   int patch_max_eq;       /* ... unless the correction has more equations than this */
   double process_ratio_min, process_ratio_max; /* fracture-process predictor: the last
                                   increment scaled by dl / its growth, clamped to these */
