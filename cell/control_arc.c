@@ -73,6 +73,7 @@ void cell_arc_leave(cell_arc_ctl *ac, cell_stepper *S)
   /* displacement control may pass where the arc cannot; it hands over to the arc again
    * only when it stalls itself */
   S->dc.h = S->dc.h0;
+  S->dc.restarted = 0;
   S->count[CELL_COUNT_TO_DISPLACEMENT]++;
 }
 

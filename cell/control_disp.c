@@ -17,7 +17,7 @@ void cell_disp_start(cell_disp_ctl *dc, const cell_stepper *S)
   dc->W_hi = dc->phi_hi = 0;
   dc->phi_c = dc->phi_prev = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
-  dc->jumps = 0;
+  dc->jumps = dc->restarted = 0;
 }
 
 /* The travel of this increment: the step, up to the probe's maximum travel; in a landing
@@ -57,6 +57,7 @@ int cell_disp_trial(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   cell_model *md = S->md;
   t->Wc = md->W_c[S->p];
   t->step = choose_step(dc, S, t->Wc);
+  dc->restarted = 0;
   /* extrapolate the last accepted increment to this step's size */
   double extrap = dc->dW_last > 0 ? t->step / dc->dW_last : 0;
   if (extrap > S->so->extrap_max) extrap = S->so->extrap_max;
@@ -209,6 +210,12 @@ void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
   dc->h = dc->h0 * fmax(S->so->restart_step, S->so->stall_step);
   dc->phi_prev = dc->phi_c = cell_stepper_quantity(S);
   dc->dW_prev = dc->dW_last = 0;
+  dc->restarted = 1;
+}
+
+int cell_disp_crack_running(const cell_disp_ctl *dc, const cell_stepper *S)
+{
+  return dc->restarted && dc->jumps >= 2 && S->def->end == CELL_END_PROBE && S->md->damage_on;
 }
 
 void cell_disp_jumped(cell_disp_ctl *dc) { dc->jumps++; }

@@ -13,7 +13,9 @@
  *        crack-tip failure at the mechanism's node, else anywhere on the arc;
  *     3. to-arc: past a probe's peak, or in a damaging zero-force stage, follow the path
  *        by the arc;
- *    and below the minimum step the stage stops.
+ *    and below the minimum step the stage stops.  Past a probe's peak a running crack
+ *    (two jumps with no accepted increment between) jumps again at its restart without
+ *    the trial, which would fail (cell_remedy_running).
  *  - the arc (consulted once the arc is shorter than its minimum):
  *     1. crack-tip: once the fallbacks are spent, a crack-tip failure (which passes on to
  *        the next entry: the fallbacks start again);
@@ -210,6 +212,39 @@ static const cell_remedy DISP_LADDER[] = {
     {"crack-jump", "crack-jump: no arrest, no crack-tip element", when_jump, apply_jump},
     {"to-arc", "to-arc: cannot", when_to_arc, apply_to_arc},
 };
+
+/* A running crack past a probe's peak: after two crack jumps with no accepted increment
+ * between, the restart's trial fails at the iteration limit (cell_disp_cut then goes
+ * straight to the stalled step, and the next jump follows), so the next jump is taken at
+ * once.  Past the peak only, as the stepper knows it: the arc was started (the force fell
+ * after an accepted increment; with probe.arclength = 0 the rule is off).  Before it,
+ * such a restart can pass: probe-normal of the default with probe.step 4.95e-4 passed
+ * one after two jumps 13 increments before its peak, and skipping it ran the crack in 81
+ * jumps instead of 16 (SN +0.7 %).  Measured on the default probe-normal from its
+ * ejected state (N = 360), six copies with probe.step 4.9e-4 to 5.15e-4: 12669 Newton
+ * iterations against 13287 and 173 s against 182 s; the same SN in every copy, to the
+ * last digit. */
+int cell_remedy_running_due(const cell_stepper *S)
+{
+  return !S->ac.on && S->count[CELL_COUNT_TO_ARC] > 0 && cell_disp_crack_running(&S->dc, S) &&
+         S->count[CELL_COUNT_CRACK_JUMP] < S->so->max_crack_jumps;
+}
+
+int cell_remedy_running(cell_stepper *S)
+{
+  /* the trial not taken: from the committed state at the restart's step, with no
+   * mechanism node (where the relaxation fails, an element fails anywhere on the arc) */
+  cell_trial t = {.step = S->dc.h, .Wc = S->md->W_c[S->p]};
+  t.nr.node = t.nr.mech_node = -1;
+  cell_disp_cut(&S->dc, S, t.step); /* to the stalled step, as after the failed trial */
+  cell_stepper_event(S, CELL_EVENT_REMEDY, 0, 0, 0, "running-crack: no restart trial");
+  int acted;
+  CW_CALL(ladder(DISP_LADDER, sizeof DISP_LADDER / sizeof DISP_LADDER[0], S, &t, &acted));
+  if (acted || S->end.reason) return 0;
+  S->end.diag = t.nr;
+  cell_end_stop(S, CELL_REASON_MIN_STEP, S->dc.hmin / S->R);
+  return 0;
+}
 
 int cell_remedy_disp(cell_stepper *S, const cell_trial *t)
 {

@@ -25,6 +25,7 @@ typedef struct {
   double dW_last;          /* the last accepted step, for the extrapolating predictor */
   int jumps;               /* crack jumps since the last accepted displacement-controlled
                             * increment (a running crack at 2 or more: cell_disp_cut) */
+  int restarted;           /* the next trial is a restart's first (cell_disp_restart) */
 } cell_disp_ctl;
 
 typedef struct {
@@ -57,7 +58,7 @@ typedef enum {
 /* The stepper's scalars that a resumed stage needs: every field of cell_stepper and of
  * its controls that carries over from one increment to the next (stage_resume.c lists
  * them by name). */
-enum { CELL_STEP_NFIELD = 42 };
+enum { CELL_STEP_NFIELD = 43 };
 
 /* The state at the top of the stepper's loop, between two increments: the only moment at
  * which a stage can be continued as if it had never stopped.  Taken at every such moment
@@ -146,6 +147,9 @@ void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step);
 void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S);
 void cell_disp_jumped(cell_disp_ctl *dc); /* a crack jump (arrested or not) happened */
 int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S);
+/* A running crack in a probe at its restart: the first trial after a restart, two crack
+ * jumps or more since the last accepted increment (cell_remedy_running). */
+int cell_disp_crack_running(const cell_disp_ctl *dc, const cell_stepper *S);
 
 /* The arc (control_arc.c). */
 void cell_arc_reset(cell_arc_ctl *ac);
@@ -162,6 +166,10 @@ void cell_arc_adapt(cell_arc_ctl *ac, const cell_stepper *S, int iters);
  * S->end set when the stage stops, or a negative error. */
 int cell_remedy_disp(cell_stepper *S, const cell_trial *t);
 int cell_remedy_arc(cell_stepper *S, const cell_trial *t);
+/* A running crack's restart: 1 when the next crack jump is taken at once, without the
+ * trial (cell_remedy_running), 0 when a trial is due. */
+int cell_remedy_running_due(const cell_stepper *S);
+int cell_remedy_running(cell_stepper *S);
 
 /* End tests (stage_end.c): 1 and S->end set when the stage ends. */
 int cell_end_begin(cell_stepper *S);

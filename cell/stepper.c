@@ -204,6 +204,11 @@ static int run(cell_stepper *S, int resumed)
     CW_CALL(cell_stepper_mark(S));
     CW_CALL(cell_stepper_save(S, 0));
     if (cell_end_loop(S)) return 0;
+    if (cell_remedy_running_due(S)) {
+      CW_CALL(cell_remedy_running(S));
+      if (S->end.reason) return 0;
+      continue;
+    }
     cell_trial t;
     CW_CALL(S->ac.on ? cell_arc_trial(&S->ac, S, &t) : cell_disp_trial(&S->dc, S, &t));
     S->inc_iters += t.nr.iterations;

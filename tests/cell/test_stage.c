@@ -246,11 +246,26 @@ typedef struct {
    * have, and the first trials that had it and that did not */
   double restart_size;
   int restart_pending, restarts_ok, restarts_bad;
+  /* a running crack's restart taken as the next jump without its trial (remedy.c): how
+   * often, and how often the next event was not that jump's (its relaxation increments, its
+   * remedy line, a crack tip or the end) */
+  int skipped, skip_pending, skip_missed;
 } tally;
 
 static void count_event(void *ctx, const cell_step_event *ev)
 {
   tally *t = ctx;
+  if (t->skip_pending) {
+    t->skip_pending = 0;
+    if (ev->kind != CELL_EVENT_RELAX && ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
+      t->skip_missed++;
+  }
+  if (ev->kind == CELL_EVENT_REMEDY && !strncmp(ev->what, "running-crack", 13)) {
+    t->skipped++;
+    t->skip_pending = 1;
+    if (t->to_arc == 0) t->skip_missed++; /* past the peak only */
+    return; /* no trial, no count of the stage's */
+  }
   if (t->running_pending) {
     t->running_pending = 0;
     if (ev->kind != CELL_EVENT_RELAX && ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
@@ -319,7 +334,7 @@ static void dep_event(void *ctx, const cell_step_event *ev)
  * solver.tol_force 1e-8 (the default until session 17) and keep it: where Newton may stop
  * decides the path, and with 1e-5 the third life's crack no longer ran. */
 static void account_life(double G, int crack_jumps, double restart_step, int total[CELL_COUNT_N],
-                         int running[2], int restarts[2])
+                         int running[4], int restarts[2])
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -378,6 +393,8 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
     if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
       running[0] += t.running_cuts;
       running[1] += t.running_missed;
+      running[2] += t.skipped;
+      running[3] += t.skip_missed;
     }
     if (ids[i] == CELL_STAGE_EJECTION) assert_int_equal(cell_model_save(md, &ejected), 0);
     cell_record_free(&r);
@@ -390,7 +407,7 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
 static void test_monitor_account(void **state)
 {
   (void)state;
-  int total[CELL_COUNT_N] = {0}, running[2] = {0}, restarts[2] = {0};
+  int total[CELL_COUNT_N] = {0}, running[4] = {0}, restarts[2] = {0};
   account_life(0.006, 200, 0, total, running, restarts);
   account_life(0.002, 0, 0, total, running, restarts);
   /* G = 0.0021 with crack jumps, restarting with the stage's whole step (restart_step 1,
@@ -399,16 +416,22 @@ static void test_monitor_account(void **state)
    * crack runs at N = 24.  G was 0.002 until the predictor's local correction changed
    * the compaction's path (fa8f197): that crack no longer ran; 0.0018-0.0021 run */
   account_life(0.0021, 200, 1, total, running, restarts);
-  print_message("running crack: %d cuts, %d not followed by a remedy\n", running[0], running[1]);
+  print_message("running crack: %d cuts, %d not followed by a remedy; %d restarts taken as "
+                "the next jump, %d not at once or before the peak\n",
+                running[0], running[1], running[2], running[3]);
   print_message("restarts after a jump or a crack tip: %d at restart_step, %d not\n",
                 restarts[0], restarts[1]);
   /* every restart's first trial has restart_step of the stage's step */
   assert_true(restarts[0] > 0);
   assert_int_equal(restarts[1], 0);
-  /* a failed trial of a probe's running crack is a stall at once: the next event is a
-   * remedy */
-  assert_true(running[0] > 0);
+  /* a probe's running crack past the peak jumps again at its restart without a trial
+   * (remedy.c), and before the peak a failed trial of one is a stall at once
+   * (control_disp.c): the next event is a remedy either way.  These lives' cracks run past
+   * the peak only (before the rule, 11 running cuts of the third one were measured; now 25
+   * restarts are taken as the next jump) */
+  assert_true(running[2] > 0);
   assert_int_equal(running[1], 0);
+  assert_int_equal(running[3], 0);
   /* the scenes reach what the test is about */
   assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
   assert_true(total[CELL_COUNT_TO_ARC] > 0);
