@@ -75,7 +75,33 @@ while :; do
   running && break
   [ $attempt -lt 3 ] || break
 done
-ls "$out"/smoke/*.done 2>/dev/null | sed 's|.*/||; s|\.done$||' | sort > "$work/done-before"
+# Snakemake's own view of what is unfinished: the outputs it recorded as started and not as
+# finished (.snakemake/incomplete, one file per output named by its urlsafe base64 path, cut
+# into @-prefixed directories when long).  A marker written just as the interrupt came,
+# before Snakemake registered the job's end, is incomplete to it and runs again: for the
+# restart that case is unfinished (seen once under make check: hz-axi-n96-t15 ran again)
+"$PY" - "$work/.snakemake/incomplete" > "$work/incomplete" <<'PYEOF'
+import base64, binascii, os, sys
+root = sys.argv[1]
+for d, _, files in os.walk(root):
+    for f in files:
+        rel = os.path.relpath(os.path.join(d, f), root)
+        b64 = "".join(part.lstrip("@") for part in rel.split(os.sep))
+        try:
+            path = base64.urlsafe_b64decode(b64).decode()
+        except (binascii.Error, UnicodeDecodeError, ValueError):
+            continue  # not an output record (Snakemake's migration flag)
+        if path.endswith(".done"):
+            print(os.path.basename(path)[:-5])
+PYEOF
+sort -o "$work/incomplete" "$work/incomplete"
+for c in "$out"/smoke/*.cmd; do # the cases under way must be among them
+  n=${c%.cmd}
+  [ -f "$n.h5" ] && [ ! -f "$n.done" ] && ! grep -qx "$(basename "$n")" "$work/incomplete" &&
+    fail "case $(basename "$n") was under way at the interrupt but is not incomplete to Snakemake"
+done
+ls "$out"/smoke/*.done 2>/dev/null | sed 's|.*/||; s|\.done$||' | sort |
+  comm -23 - "$work/incomplete" > "$work/done-before"
 nbefore=$(wc -l < "$work/done-before")
 [ "$rc1" != 0 ] || fail "the interrupted Snakemake exited 0"
 [ "$nbefore" -gt 0 ] && [ "$nbefore" -lt "$ncases" ] ||
