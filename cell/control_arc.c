@@ -99,7 +99,12 @@ int cell_arc_cut(cell_arc_ctl *ac, cell_stepper *S, const cell_trial *t)
   ac->dl *= S->so->cut;
   cell_stepper_event(S, CELL_EVENT_CUT, 1, tried, t->nr.iterations,
                      cell_newton_result_text(&t->nr, why, sizeof why));
-  return ac->dl < ac->dl_min;
+  /* nothing to drive the path (no node on the driven plane, no element in the fracture
+   * process) is not the arc's length: with the process predictor's ratio at its floor a
+   * shorter arc starts from the same iterate.  Every such cut in make regress was followed
+   * by the same failure down to the minimum arc (17 in a row in the default's
+   * probe-transverse, 14 in x-mech's probe-normal), then the ladder: it comes at once now */
+  return ac->dl < ac->dl_min || t->nr.reason == CELL_NEWTON_NO_DRIVE;
 }
 
 /* A zero-force stage followed by the arc: the load parameter is the force of the driven
