@@ -430,16 +430,16 @@ static int checkpoint(void *ctx, const cell_stage_record *r, const cell_resume *
 
 /* The source run's stages up to the restart point come along, so that the new file (and
  * its results) describe the whole life.  They are read -- and so checked: shapes, finite
- * values -- before the output is created, so that a damaged source leaves nothing. */
-static int read_source(run_ctx *c, cell_stage_id from_id)
+ * values -- before the output is created, so that a damaged source leaves nothing.  From
+ * path: the source (run --from), or the output that holds their copies (--resume). */
+static int read_source(run_ctx *c, const char *path, cell_stage_id from_id)
 {
-  const cell_run_opts *o = c->o;
   for (int i = 0; i < CELL_STAGE_COUNT; i++) {
     cell_stage_id id = (cell_stage_id)i;
     if (cell_stage_rank(id) > cell_stage_rank(from_id)) continue;
     cell_stage_record *r = &c->recs[c->nrec];
     r->id = id;
-    int rc = cell_output_read_stage(o->from_file, cell_stage_name(id), r);
+    int rc = cell_output_read_stage(path, cell_stage_name(id), r);
     /* a damaged source is bad input, as for its checkpoint */
     if (rc < 0) return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
     if (rc > 0) continue;
@@ -540,7 +540,7 @@ static int setup(run_ctx *c, cell_scene *sc, cell_stage_id *from_id, cell_stage_
     int e = cell_output_read_checkpoint(o->from_file, o->from_stage, c->mesh, &c->base);
     if (e) return e == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
     if (cell_model_load(c->md, &c->base)) return CELL_EXIT_INPUT;
-    if ((st = read_source(c, *from_id))) return st;
+    if ((st = read_source(c, o->from_file, *from_id))) return st;
   }
   if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
   return 0;
@@ -602,18 +602,31 @@ static int setup_resume(run_ctx *c, cell_scene *sc, cell_stage_def *defs, int *n
   if (cell_mesh_create(sc, &c->mesh) || cell_model_create(sc, c->mesh, &c->md))
     return CELL_EXIT_ERROR;
   if (poll_signals(&c->sig)) return CELL_EXIT_SIGNAL;
+  /* A restart (run --from) began with the source's stages up to its restart stage copied
+   * in, and that stage's end as its state: the same again, from the copies, whether or not
+   * the scene's stage list names them (a probe alone from an ejected state does not).
+   * Before session 20 only the listed stages were read back: such a probe started again
+   * from the undeformed cell, and the results lost the copied stages' springback and
+   * contact radii. */
+  if (from[0]) {
+    const int rs = read_source(c, o->out, from_id);
+    if (rs) return rs;
+    c->order += c->nrec;
+    e = cell_output_read_checkpoint(o->out, from, c->mesh, &c->base);
+    if (e) return e == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
+    c->have_base = 1;
+  }
   double wall = 0; /* the history's wall time where the run stopped */
   int i = 0, ended = 0;
   for (; i < sc->n_stages && !ended; i++) {
     const cell_stage_id id = sc->stages[i];
     const char *name = cell_stage_name(id);
+    /* copied from the source of a restart, never run by this run: read above */
+    if (from[0] && cell_stage_rank(id) <= cell_stage_rank(from_id)) continue;
     cell_stage_record *r = &c->recs[c->nrec];
     int rc = cell_output_read_stage(o->out, name, r);
     if (rc < 0) return rc == CW_ERR_INPUT ? CELL_EXIT_INPUT : CELL_EXIT_ERROR;
-    /* copied from the source of a restart (or not there), never run by this run */
-    const int copied = from[0] && cell_stage_rank(id) <= cell_stage_rank(from_id);
-    if (rc > 0 && copied) continue;
-    if (rc > 0 || (r->end == CELL_REASON_INTERRUPTED && !copied)) {
+    if (rc > 0 || r->end == CELL_REASON_INTERRUPTED) {
       if (rc == 0) cell_record_free(r);
       break; /* the first stage to run */
     }

@@ -97,6 +97,7 @@ typedef struct {
   const char *input;     /* written to stdin; NULL: stdin is /dev/null */
   double timeout;        /* seconds from the start (0: 30 s) */
   const char *trigger;   /* when this text appears on stderr, send trigger_sig ... */
+  int trigger_stdout;    /* ... on stdout instead (the --monitor lines) */
   int trigger_sig;
   double after_trigger;  /* ... and allow at most this many seconds more (0: 5 s) */
   void (*on_trigger)(void *); /* if set, called at the trigger instead of the signal */
@@ -333,13 +334,14 @@ static void cmd_run_all(cmd *const *cs, int n)
       ssize_t r = read(*fd, chunk, sizeof chunk);
       if (r > 0) buf_add(kind[k] == 1 ? &c->out : &c->err, chunk, (size_t)r);
       else if (r == 0 || errno != EINTR) close_fd(fd);
-      if (kind[k] == 2 && c->trigger && !c->triggered && strstr(err_of(c), c->trigger) &&
+      const int watched = kind[k] == (c->trigger_stdout ? 1 : 2);
+      const char *seen = c->trigger_stdout ? out_of(c) : err_of(c);
+      if (watched && c->trigger && !c->triggered && strstr(seen, c->trigger) &&
           c->trigger_delay > 0) {
         /* the text schedules the signal (signal_at) rather than sending it */
         c->signal_at = now() - c->t0 + c->trigger_delay;
         c->trigger = NULL;
-      } else if (kind[k] == 2 && c->trigger && !c->triggered &&
-                 strstr(err_of(c), c->trigger)) {
+      } else if (watched && c->trigger && !c->triggered && strstr(seen, c->trigger)) {
         if (c->on_trigger) c->on_trigger(c->trigger_ctx);
         else kill(c->pid, c->trigger_sig);
         c->triggered = 1;
@@ -1764,7 +1766,27 @@ static void test_signal_in_setup(void **state)
 #define LIFE24 "studies/default.ini", "--set", "geometry.hoop_elements=24"
 
 /* Every stage of two files equal, history (but the wall time) and results to the bit. */
-static void expect_same_run(cmd *c, const char *a, const char *b)
+/* The /results of a and b named in names[n]: finite in a and the same bits in b. */
+static void expect_same_results(cmd *c, const char *a, const char *b,
+                                const char *const *names, size_t n)
+{
+  for (size_t k = 0; k < n; k++) {
+    double v[2] = {NAN, NAN};
+    const char *f[2] = {a, b};
+    for (int j = 0; j < 2; j++) {
+      hid_t h = H5Fopen(f[j], H5F_ACC_RDONLY, H5P_DEFAULT);
+      hid_t at = h >= 0 ? H5Aopen_by_name(h, "results", names[k], H5P_DEFAULT, H5P_DEFAULT) : -1;
+      if (at >= 0) H5Aread(at, H5T_NATIVE_DOUBLE, &v[j]);
+      if (at >= 0) H5Aclose(at);
+      if (h >= 0) H5Fclose(h);
+    }
+    expect(c, isfinite(v[0]) && !memcmp(&v[0], &v[1], sizeof(double)),
+           "/results %s: %.17g uninterrupted, %.17g resumed", names[k], v[0], v[1]);
+  }
+}
+
+/* Every stage's history of a and b the same (but the wall column), bit for bit. */
+static void expect_same_stages(cmd *c, const char *a, const char *b)
 {
   for (int i = 0; i < CELL_STAGE_COUNT; i++) {
     const char *st = cell_stage_name((cell_stage_id)i);
@@ -1782,20 +1804,13 @@ static void expect_same_run(cmd *c, const char *a, const char *b)
     if (ea == 0) cell_record_free(&ra);
     if (eb == 0) cell_record_free(&rb);
   }
+}
+
+static void expect_same_run(cmd *c, const char *a, const char *b)
+{
+  expect_same_stages(c, a, b);
   static const char *const names[] = {"SN", "ST", "springback", "Rx", "Ry"};
-  for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
-    double v[2] = {NAN, NAN};
-    const char *f[2] = {a, b};
-    for (int j = 0; j < 2; j++) {
-      hid_t h = H5Fopen(f[j], H5F_ACC_RDONLY, H5P_DEFAULT);
-      hid_t at = h >= 0 ? H5Aopen_by_name(h, "results", names[k], H5P_DEFAULT, H5P_DEFAULT) : -1;
-      if (at >= 0) H5Aread(at, H5T_NATIVE_DOUBLE, &v[j]);
-      if (at >= 0) H5Aclose(at);
-      if (h >= 0) H5Fclose(h);
-    }
-    expect(c, isfinite(v[0]) && !memcmp(&v[0], &v[1], sizeof(double)),
-           "/results %s: %.17g uninterrupted, %.17g resumed", names[k], v[0], v[1]);
-  }
+  expect_same_results(c, a, b, names, sizeof names / sizeof names[0]);
 }
 
 /* A run stopped at any moment -- SIGINT, SIGKILL, and a kill of the resumed run itself --
@@ -1876,6 +1891,80 @@ static void test_resume(void **state)
   expect_same_run(&e, u, k);
   finish(&e);
   cmd_free(&e);
+}
+
+/* A probe alone, restarted from another run's ejected state (run --from FILE:ejection with
+ * the probe as the scene's only stage), stopped by SIGINT with no checkpoint to use: --resume
+ * starts the probe again from the ejected state and ends as the uninterrupted run, its
+ * results with the copied stages' springback and contact radii; and --resume of the
+ * complete file writes the same results again.  Before session 20 --resume read back only
+ * the stages the scene lists: the probe started again from the undeformed cell (SN 0, at
+ * once), and a complete run lost springback, Rx and Ry. */
+#define LIFE48 "studies/default.ini", "--set", "geometry.hoop_elements=48"
+#define PROBE48 "--set", "run.stages=probe-normal", "--set", "probe.step=2e-5", "--set", \
+                "solver.max_step=1"
+static void test_resume_from(void **state)
+{
+  tcase *t = *state;
+  char e[160], src[170], u[160], k[160], ck[170];
+  path_in(t->dir, "e.h5", e, sizeof e);
+  path_in(t->dir, "u.h5", u, sizeof u);
+  path_in(t->dir, "k.h5", k, sizeof k);
+  snprintf(src, sizeof src, "%s:ejection", e);
+  snprintf(ck, sizeof ck, "%s.resume", k);
+  cmd a, b, c, d, f;
+  cmd_init(&a);
+  cmd_args(&a, bin(), "run", LIFE48, "--set", "run.stages=compaction unloading ejection", "-o",
+           e, "--quiet", (char *)NULL);
+  a.timeout = 120;
+  cmd_run(&a);
+  expect_status(&a, CELL_EXIT_OK);
+  finish(&a);
+  cmd_free(&a);
+  /* the probe, uninterrupted (0.8 s here), and stopped by SIGINT at its first increment */
+  cmd_init(&b);
+  cmd_args(&b, bin(), "run", LIFE48, "--from", src, PROBE48, "-o", u, "--quiet", (char *)NULL);
+  b.timeout = 120;
+  cmd_init(&c);
+  cmd_args(&c, bin(), "run", LIFE48, "--from", src, PROBE48, "-o", k, "--monitor", (char *)NULL);
+  c.timeout = 120;
+  c.trigger = "probe-normal  "; /* its first --monitor line */
+  c.trigger_stdout = 1;
+  c.trigger_sig = SIGINT;
+  cmd *both[] = {&b, &c};
+  cmd_run_all(both, 2);
+  expect_status(&b, CELL_EXIT_OK);
+  expect(&c, c.triggered, "SIGINT sent");
+  expect_status(&c, CELL_EXIT_SIGNAL);
+  finish(&b);
+  finish(&c);
+  cmd_free(&b);
+  cmd_free(&c);
+  /* no checkpoint to go on from: a damaged one is not used */
+  FILE *g = fopen(ck, "w");
+  assert_non_null(g);
+  fputs("not a checkpoint\n", g);
+  fclose(g);
+  static const char *const names[] = {"SN", "springback", "Rx", "Ry"};
+  cmd_init(&d);
+  cmd_args(&d, bin(), "run", "--resume", k, "--quiet", (char *)NULL);
+  d.timeout = 120;
+  cmd_run(&d);
+  expect_status(&d, CELL_EXIT_OK);
+  expect_err_has(&d, "stages done: compaction, unloading, ejection; probe-normal starts again");
+  expect_same_stages(&d, u, k);
+  expect_same_results(&d, u, k, names, sizeof names / sizeof names[0]);
+  finish(&d);
+  cmd_free(&d);
+  /* complete: the same results again */
+  cmd_init(&f);
+  cmd_args(&f, bin(), "run", "--resume", k, "--quiet", (char *)NULL);
+  cmd_run(&f);
+  expect_status(&f, CELL_EXIT_OK);
+  expect_err_has(&f, "the run is complete");
+  expect_same_results(&f, u, k, names, sizeof names / sizeof names[0]);
+  finish(&f);
+  cmd_free(&f);
 }
 
 /* --resume of what cannot be resumed: exit 2 with a message, the file unchanged. */
@@ -2276,6 +2365,7 @@ int main(void)
       T(test_from_bad_values),
       T(test_signal_in_setup),
       T(test_resume),
+      T(test_resume_from),
       T(test_resume_bad),
   };
   /* CW_TEST_FILTER=test_resume*: only the tests of that name (cmocka's wildcards) */
