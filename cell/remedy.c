@@ -44,7 +44,8 @@ static int ladder(const cell_remedy *L, int n, cell_stepper *S, const cell_trial
   for (int i = 0; i < n && !*acted && !S->end.reason; i++)
     if (L[i].when(S, t)) {
       CW_CALL(L[i].apply(S, t, acted));
-      const char *what = *acted ? L[i].name : L[i].pass;
+      /* (a remedy stopped by a signal neither acted nor passed on: no line for it) */
+      const char *what = *acted ? L[i].name : S->end.reason ? NULL : L[i].pass;
       if (what) cell_stepper_event(S, CELL_EVENT_REMEDY, S->ac.on, 0, 0, what);
     }
   return 0;
