@@ -213,6 +213,11 @@ void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S)
   dc->restarted = 1;
 }
 
+double cell_disp_next_step(const cell_disp_ctl *dc, const cell_stepper *S)
+{
+  return choose_step(dc, S, S->md->W_c[S->p]);
+}
+
 int cell_disp_crack_running(const cell_disp_ctl *dc, const cell_stepper *S)
 {
   return dc->restarted && dc->jumps >= 2 && S->def->end == CELL_END_PROBE && S->md->damage_on;

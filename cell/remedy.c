@@ -233,9 +233,10 @@ int cell_remedy_running_due(const cell_stepper *S)
 
 int cell_remedy_running(cell_stepper *S)
 {
-  /* the trial not taken: from the committed state at the restart's step, with no
-   * mechanism node (where the relaxation fails, an element fails anywhere on the arc) */
-  cell_trial t = {.step = S->dc.h, .Wc = S->md->W_c[S->p]};
+  /* the trial not taken: from the committed state at the restart's step (up to the
+   * probe's maximum travel, as the trial's), with no mechanism node (where the
+   * relaxation fails, an element fails anywhere on the arc) */
+  cell_trial t = {.step = cell_disp_next_step(&S->dc, S), .Wc = S->md->W_c[S->p]};
   t.nr.node = t.nr.mech_node = -1;
   cell_disp_cut(&S->dc, S, t.step); /* to the stalled step, as after the failed trial */
   cell_stepper_event(S, CELL_EVENT_REMEDY, 0, 0, 0, "running-crack: no restart trial");

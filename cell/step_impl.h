@@ -147,6 +147,8 @@ void cell_disp_cut(cell_disp_ctl *dc, const cell_stepper *S, double step);
 void cell_disp_restart(cell_disp_ctl *dc, const cell_stepper *S);
 void cell_disp_jumped(cell_disp_ctl *dc); /* a crack jump (arrested or not) happened */
 int cell_disp_stalled(const cell_disp_ctl *dc, const cell_stepper *S);
+/* The travel the next trial would take (the step, up to a probe's maximum travel). */
+double cell_disp_next_step(const cell_disp_ctl *dc, const cell_stepper *S);
 /* A running crack in a probe at its restart: the first trial after a restart, two crack
  * jumps or more since the last accepted increment (cell_remedy_running). */
 int cell_disp_crack_running(const cell_disp_ctl *dc, const cell_stepper *S);
