@@ -33,8 +33,8 @@ typedef struct {
   I(count[3]) I(count[4]) D(tips_lost)                                                        \
   D(dc.h0) D(dc.hmin) D(dc.hmax) D(dc.h) I(dc.have_hi) I(dc.short_count) D(dc.W_hi)          \
   D(dc.phi_hi) D(dc.phi_prev) D(dc.phi_c) D(dc.dW_prev) D(dc.dW_last) I(dc.jumps)            \
-  I(dc.restarted) I(ac.on) D(ac.dl) D(ac.dl_min) D(ac.dl_max) I(ac.fallbacks) I(ac.mem.ok) D(ac.mem.upl)     \
-  D(ac.mem.dlam) D(ac.F[0]) D(ac.F[1]) I(ac.nF)
+  I(dc.restarted) I(ac.on) D(ac.dl) D(ac.dl_min) D(ac.dl_max) I(ac.fallbacks) I(ac.mem.ok)   \
+  D(ac.mem.upl) D(ac.mem.dlam) D(ac.F[0]) D(ac.F[1]) I(ac.nF)
 #define FD(f) {#f, offsetof(cell_stepper, f), 'd'},
 #define FI(f) {#f, offsetof(cell_stepper, f), 'i'},
 #define FN(f) #f,
