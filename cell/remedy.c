@@ -214,6 +214,18 @@ static const cell_remedy DISP_LADDER[] = {
     {"to-arc", "to-arc: cannot", when_to_arc, apply_to_arc},
 };
 
+/* Down displacement control's ladder after a cut; below the minimum step with no remedy
+ * acting, the stage stops. */
+static int disp_ladder(cell_stepper *S, const cell_trial *t)
+{
+  int acted;
+  CW_CALL(ladder(DISP_LADDER, sizeof DISP_LADDER / sizeof DISP_LADDER[0], S, t, &acted));
+  if (acted || S->end.reason || !(S->dc.h < S->dc.hmin)) return 0;
+  S->end.diag = t->nr;
+  cell_end_stop(S, CELL_REASON_MIN_STEP, S->dc.hmin / S->R);
+  return 0;
+}
+
 /* A running crack past a probe's peak: after two crack jumps with no accepted increment
  * between, the restart's trial fails at the iteration limit (cell_disp_cut then goes
  * straight to the stalled step, and the next jump follows), so the next jump is taken at
@@ -240,12 +252,7 @@ int cell_remedy_running(cell_stepper *S)
   t.nr.node = t.nr.mech_node = -1;
   cell_disp_cut(&S->dc, S, t.step); /* to the stalled step, as after the failed trial */
   cell_stepper_event(S, CELL_EVENT_REMEDY, 0, 0, 0, "running-crack: no restart trial");
-  int acted;
-  CW_CALL(ladder(DISP_LADDER, sizeof DISP_LADDER / sizeof DISP_LADDER[0], S, &t, &acted));
-  if (acted || S->end.reason) return 0;
-  S->end.diag = t.nr;
-  cell_end_stop(S, CELL_REASON_MIN_STEP, S->dc.hmin / S->R);
-  return 0;
+  return disp_ladder(S, &t);
 }
 
 int cell_remedy_disp(cell_stepper *S, const cell_trial *t)
@@ -257,12 +264,7 @@ int cell_remedy_disp(cell_stepper *S, const cell_trial *t)
   cell_disp_cut(&S->dc, S, t->step);
   cell_stepper_event(S, CELL_EVENT_CUT, 0, t->step, t->nr.iterations,
                      cell_newton_result_text(&t->nr, why, sizeof why));
-  int acted;
-  CW_CALL(ladder(DISP_LADDER, sizeof DISP_LADDER / sizeof DISP_LADDER[0], S, t, &acted));
-  if (acted || S->end.reason || !(S->dc.h < S->dc.hmin)) return 0;
-  S->end.diag = t->nr;
-  cell_end_stop(S, CELL_REASON_MIN_STEP, S->dc.hmin / S->R);
-  return 0;
+  return disp_ladder(S, t);
 }
 
 /* ---- the arc's ladder ------------------------------------------------------------------------ */
