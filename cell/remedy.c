@@ -307,9 +307,20 @@ static const cell_remedy ARC_LADDER[] = {
     {"to-displacement", "to-displacement: cannot", when_back, apply_back},
 };
 
+/* An element inverted again on an arc already cut arc_domain_cuts times in this increment
+ * (solver_opts.c): the update that inverts it does not shrink with the arc, and the cuts
+ * down to the minimum arc would only repeat the failure.  Not in a landing's force step
+ * (control_arc.c), where the next shorter arc may not reach the target force at all. */
+static int arc_domain_stall(const cell_stepper *S, const cell_trial *t)
+{
+  return t->nr.reason == CELL_NEWTON_DOMAIN && S->so->arc_domain_cuts > 0 &&
+         S->inc_cuts >= S->so->arc_domain_cuts;
+}
+
 int cell_remedy_arc(cell_stepper *S, const cell_trial *t)
 {
-  if (!cell_arc_cut(&S->ac, S, t)) return 0; /* a plain retry with a shorter arc */
+  /* a plain retry with a shorter arc, unless the arc stalled */
+  if (!cell_arc_cut(&S->ac, S, t) && !arc_domain_stall(S, t)) return 0;
   int acted;
   CW_CALL(ladder(ARC_LADDER, sizeof ARC_LADDER / sizeof ARC_LADDER[0], S, t, &acted));
   if (acted || S->end.reason) return 0;

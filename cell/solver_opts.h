@@ -93,6 +93,8 @@ typedef struct {
   double arc_min, arc_max;/* bounds of the arc relative to its first value */
   double stuck_tol;       /* an arc increment moving less than this (relative) is stuck */
   int max_arc_fallbacks;  /* scene: returns to displacement control at arc stalls */
+  int arc_domain_cuts;    /* an element inverted at the arc cut this many times in the
+                             increment: the arc stalls (0: only at its minimum) */
   /* stall remedies (remedy.c) */
   double stall_step;      /* scene: a damaging stage stalls below this fraction of the
                              stage's step */

@@ -250,11 +250,18 @@ typedef struct {
    * often, and how often the next event was not that jump's (its relaxation increments, its
    * remedy line, a crack tip or the end) */
   int skipped, skip_pending, skip_missed;
+  /* the arc's cuts at an inverted element (remedy.c: arc_domain_stall): the current run of
+   * them in one increment and the longest */
+  int domain_run, domain_max;
 } tally;
 
 static void count_event(void *ctx, const cell_step_event *ev)
 {
   tally *t = ctx;
+  if (ev->kind == CELL_EVENT_CUT && ev->arc && strstr(ev->what, "J <= 0"))
+    t->domain_max = ++t->domain_run > t->domain_max ? t->domain_run : t->domain_max;
+  else
+    t->domain_run = 0;
   if (t->skip_pending) {
     t->skip_pending = 0;
     if (ev->kind != CELL_EVENT_RELAX && ev->kind != CELL_EVENT_REMEDY && ev->kind != CELL_EVENT_END)
@@ -334,7 +341,7 @@ static void dep_event(void *ctx, const cell_step_event *ev)
  * solver.tol_force 1e-8 (the default until session 17) and keep it: where Newton may stop
  * decides the path, and with 1e-5 the third life's crack no longer ran. */
 static void account_life(double G, int crack_jumps, double restart_step, int total[CELL_COUNT_N],
-                         int running[4], int restarts[2])
+                         int running[4], int restarts[2], int domain[2])
 {
   cell_scene s;
   cell_scene_defaults(&s);
@@ -390,6 +397,8 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
     for (int c = 0; c < CELL_COUNT_N; c++) total[c] += r.counts[c];
     restarts[0] += t.restarts_ok;
     restarts[1] += t.restarts_bad;
+    if (t.domain_max > domain[0]) domain[0] = t.domain_max;
+    domain[1] = d.step_opts.arc_domain_cuts;
     if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
       running[0] += t.running_cuts;
       running[1] += t.running_missed;
@@ -407,15 +416,17 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
 static void test_monitor_account(void **state)
 {
   (void)state;
-  int total[CELL_COUNT_N] = {0}, running[4] = {0}, restarts[2] = {0};
-  account_life(0.006, 200, 0, total, running, restarts);
-  account_life(0.002, 0, 0, total, running, restarts);
+  int total[CELL_COUNT_N] = {0}, running[4] = {0}, restarts[2] = {0}, domain[2] = {0};
+  account_life(0.006, 200, 0, total, running, restarts, domain);
+  account_life(0.002, 0, 0, total, running, restarts, domain);
   /* G = 0.0021 with crack jumps, restarting with the stage's whole step (restart_step 1,
    * the default before session 16): its probes' cracks run, jump after jump (11 cuts of
    * a running crack measured).  With the default half step the restarts pass and no
    * crack runs at N = 24.  G was 0.002 until the predictor's local correction changed
    * the compaction's path (fa8f197): that crack no longer ran; 0.0018-0.0021 run */
-  account_life(0.0021, 200, 1, total, running, restarts);
+  account_life(0.0021, 200, 1, total, running, restarts, domain);
+  print_message("the arc's cuts at an inverted element: at most %d in a row (the limit %d)\n",
+                domain[0], domain[1]);
   print_message("running crack: %d cuts, %d not followed by a remedy; %d restarts taken as "
                 "the next jump, %d not at once or before the peak\n",
                 running[0], running[1], running[2], running[3]);
@@ -432,6 +443,9 @@ static void test_monitor_account(void **state)
   assert_true(running[2] > 0);
   assert_int_equal(running[1], 0);
   assert_int_equal(running[3], 0);
+  /* an element inverted again on an arc cut arc_domain_cuts times is a stall at once
+   * (remedy.c): these lives reach such a run (16 in a row before the rule) */
+  assert_int_equal(domain[0], domain[1]);
   /* the scenes reach what the test is about */
   assert_true(total[CELL_COUNT_CRACK_JUMP] > 0);
   assert_true(total[CELL_COUNT_TO_ARC] > 0);
