@@ -16,7 +16,9 @@
  *    and below the minimum step the stage stops.  Past a probe's peak a running crack
  *    (two jumps with no accepted increment between) jumps again at its restart without
  *    the trial, which would fail (cell_remedy_running).
- *  - the arc (consulted once the arc is shorter than its minimum):
+ *  - the arc (consulted once the arc is shorter than its minimum, when nothing drives
+ *    the path, or when an element inverts again after arc_domain_cuts cuts in the
+ *    increment):
  *     1. crack-tip: once the fallbacks are spent, a crack-tip failure (which passes on to
  *        the next entry: the fallbacks start again);
  *     2. to-displacement: back to displacement control, which may pass where the arc
@@ -320,10 +322,14 @@ static int arc_domain_stall(const cell_stepper *S, const cell_trial *t)
 int cell_remedy_arc(cell_stepper *S, const cell_trial *t)
 {
   /* a plain retry with a shorter arc, unless the arc stalled */
-  if (!cell_arc_cut(&S->ac, S, t) && !arc_domain_stall(S, t)) return 0;
+  const int at_min = cell_arc_cut(&S->ac, S, t);
+  if (!at_min && !arc_domain_stall(S, t)) return 0;
   int acted;
   CW_CALL(ladder(ARC_LADDER, sizeof ARC_LADDER / sizeof ARC_LADDER[0], S, t, &acted));
   if (acted || S->end.reason) return 0;
+  /* an inverted element with no remedy left: shorter arcs after all, down to the minimum,
+   * where the stage stops with that reason */
+  if (!at_min) return 0;
   S->end.diag = t->nr;
   cell_end_stop(S, CELL_REASON_MIN_ARC, 0);
   return 0;
