@@ -136,10 +136,9 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .max_arc_fallbacks = sc->arc_fallbacks,
       /* an element that inverts on the arc, half of it and a quarter of it inverts on
        * every shorter one (session 21, every traced probe of the default and RD 0.979,
-       * G = 0.0006 lives):
-       * runs of such cuts of 3 to 17 in a row never passed, they went down to the minimum
-       * arc (1e-8 R) and to displacement control, 4-7 iterations and their backtracks per
-       * cut; the two runs that passed were of 1 and 2 */
+       * G = 0.0006 lives): runs of such cuts of 3 to 17 in a row never passed, they went
+       * down to the minimum arc (1e-8 R) and to displacement control, 4-7 iterations and
+       * their backtracks per cut; the runs that passed were of 1 and 2 cuts */
       .arc_domain_cuts = 3,
       .stall_step = sc->stall_step,
       /* half the stage's step, not all of it (session 16).  After a jump the new crack
