@@ -168,8 +168,9 @@ void cell_arc_adapt(cell_arc_ctl *ac, const cell_stepper *S, int iters);
  * S->end set when the stage stops, or a negative error. */
 int cell_remedy_disp(cell_stepper *S, const cell_trial *t);
 int cell_remedy_arc(cell_stepper *S, const cell_trial *t);
-/* A running crack's restart: 1 when the next crack jump is taken at once, without the
- * trial (cell_remedy_running), 0 when a trial is due. */
+/* A running crack's restart: cell_remedy_running_due is 1 when the next crack jump is
+ * taken at once, without the trial, and 0 when a trial is due; cell_remedy_running takes
+ * that jump (0, or a negative error; S->end set when the stage stops). */
 int cell_remedy_running_due(const cell_stepper *S);
 int cell_remedy_running(cell_stepper *S);
 
