@@ -489,7 +489,107 @@ static int elem_marked(const cell_model *md, int e, int level)
   return 0;
 }
 
-int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree)
+/* K_pp of the patch's equations from the element tangents of the current iterate (the
+ * assembly's or the last patch_residual's), into the dense n x n K; b -= K_pc pend_c (the
+ * pending ties' way onto their planes, 0 once they are there). */
+static void patch_system(cell_model *md, int n, double *K, double *b)
+{
+  const cell_mesh *m = md->m;
+  const int *eq = md->patch.eq;
+  memset(K, 0, (size_t)n * n * sizeof(double));
+  const cell_elem_ctx ec0 = elem_ctx(md);
+  for (int e = 0; e < m->nelem; e++) {
+    if (!md->patch.elem[e]) continue;
+    double ue[8], Ke[64];
+    int dofs[8];
+    elem_disp(md, e, ue);
+    elem_dofs(md, e, dofs);
+    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, Ke);
+    for (int i = 0; i < 8; i++) {
+      const int r = eq[dofs[i]];
+      if (r < 0) continue;
+      for (int j = 0; j < 8; j++) {
+        const int c = eq[dofs[j]];
+        if (c >= 0) K[(size_t)r * n + c] += Ke[8 * i + j];
+        else b[r] -= Ke[8 * i + j] * md->pend[dofs[j]];
+      }
+    }
+  }
+}
+
+/* The patch's residual at the current displacements: its elements again (their trial
+ * states and tangents kept), summed into its n equations (every element holding one of
+ * their nodes is in the patch, so each sum is whole).  r: the residual; *rmax its largest
+ * entry, *r2 its 2-norm.  0, or CELL_ASSEMBLY_DOMAIN if an element is inadmissible. */
+static int patch_residual(cell_model *md, int n, double *r, double *rmax, double *r2)
+{
+  const cell_mesh *m = md->m;
+  const int *eq = md->patch.eq;
+  element_pass(md, 0, 1, md->patch.elem);
+  memset(r, 0, (size_t)n * sizeof(double));
+  for (int e = 0; e < m->nelem; e++) {
+    if (!md->patch.elem[e]) continue;
+    if (md->erc[e] != CELL_ELEM_OK) return CELL_ASSEMBLY_DOMAIN;
+    int dofs[8];
+    elem_dofs(md, e, dofs);
+    for (int i = 0; i < 8; i++)
+      if (eq[dofs[i]] >= 0) r[eq[dofs[i]]] += md->ef[8 * e + i];
+  }
+  double a = 0, q = 0;
+  for (int i = 0; i < n; i++) a = fmax(a, fabs(r[i])), q += r[i] * r[i];
+  *rmax = a;
+  *r2 = sqrt(q);
+  return 0;
+}
+
+/* The patch's dofs moved by s dz (dz over its n equations). */
+static void patch_move(cell_model *md, const double *dz, double s)
+{
+  const int *eq = md->patch.eq;
+  for (int d = 0; d < md->ndof; d++)
+    if (eq[d] >= 0) md->ut[d] += s * dz[eq[d]];
+  cell_model_impose(md);
+}
+
+/* The local Newton after the linear correction (model_impl.h, cell_patch_newton).  On
+ * any failure -- an inadmissible element, a zero pivot, no decrease after the last
+ * halving -- the patch stays at its last accepted iterate. */
+static void patch_newton(cell_model *md, int n, const cell_patch_newton *pn)
+{
+  double *K = md->patch.K, *b = md->patch.b, *r = md->patch.r, *dz = md->patch.dz;
+  double rmax, r2;
+  if (patch_residual(md, n, r, &rmax, &r2)) return;
+  for (int it = 0; it < pn->iterations && rmax > pn->tol; it++) {
+    for (int i = 0; i < n; i++) b[i] = -r[i];
+    patch_system(md, n, K, b);
+    if (!dense_solve(n, K, b)) return;
+    double dmax = 0;
+    for (int i = 0; i < n; i++) dmax = fmax(dmax, fabs(b[i]));
+    const double cut = dmax > pn->limit ? pn->limit / dmax : 1;
+    for (int i = 0; i < n; i++) dz[i] = cut * b[i];
+    const double r2_from = r2;
+    double s = 1;
+    patch_move(md, dz, 1);
+    for (int tries = 0;; tries++) {
+      double rm, q;
+      if (!patch_residual(md, n, r, &rm, &q) && q <= (1 - pn->armijo * s) * r2_from) {
+        rmax = rm, r2 = q;
+        break;
+      }
+      if (tries == pn->backtracks) { /* back to the last accepted iterate (the assembly
+                                        after the correction evaluates its elements) */
+        patch_move(md, dz, -s);
+        return;
+      }
+      patch_move(md, dz, -0.5 * s);
+      s *= 0.5;
+    }
+  }
+}
+
+int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
+                           int *nfree)
 {
   const cell_mesh *m = md->m;
   int *mark = md->patch.mark, *eq = md->patch.eq;
@@ -510,38 +610,20 @@ int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree)
   for (int d = 0; d < md->ndof; d++) eq[d] = md->route[d] == d && mark[d / 2] ? n++ : -1;
   if (n == 0 || n > max_eq) return 0;
   if (md->patch.cap < max_eq) {
-    free(md->patch.K);
-    free(md->patch.b);
-    md->patch.K = md->patch.b = NULL;
+    double **w[4] = {&md->patch.K, &md->patch.b, &md->patch.r, &md->patch.dz};
+    for (int k = 0; k < 4; k++) free(*w[k]), *w[k] = NULL;
     md->patch.cap = 0;
     CW_CALLOC(md->patch.K, (size_t)max_eq * max_eq);
     CW_CALLOC(md->patch.b, max_eq);
+    CW_CALLOC(md->patch.r, max_eq);
+    CW_CALLOC(md->patch.dz, max_eq);
     md->patch.cap = max_eq;
   }
   double *K = md->patch.K, *b = md->patch.b;
-  memset(K, 0, (size_t)n * n * sizeof(double));
+  const double t0 = cell_clock();
   for (int d = 0; d < md->ndof; d++)
     if (eq[d] >= 0) b[eq[d]] = -md->rhs[d];
-  /* the rows of the patch's dofs: every element holding one of its nodes */
-  const cell_elem_ctx ec0 = elem_ctx(md);
-  for (int e = 0; e < m->nelem; e++) {
-    if (!md->patch.elem[e]) continue;
-    double ue[8], Ke[64];
-    int dofs[8];
-    elem_disp(md, e, ue);
-    elem_dofs(md, e, dofs);
-    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
-    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, Ke);
-    for (int i = 0; i < 8; i++) {
-      const int r = eq[dofs[i]];
-      if (r < 0) continue;
-      for (int j = 0; j < 8; j++) {
-        const int c = eq[dofs[j]];
-        if (c >= 0) K[(size_t)r * n + c] += Ke[8 * i + j];
-        else b[r] -= Ke[8 * i + j] * md->pend[dofs[j]];
-      }
-    }
-  }
+  patch_system(md, n, K, b);
   if (!dense_solve(n, K, b)) return 0;
   memcpy(md->patch.ut, md->ut, md->ndof * sizeof(double));
   memcpy(md->patch.pend, md->pend, md->ndof * sizeof(double));
@@ -549,7 +631,9 @@ int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree)
     if (eq[d] >= 0) md->ut[d] += b[eq[d]];
   cell_model_pend_clear(md); /* the pending ties are on their planes now */
   cell_model_impose(md);
+  if (pn && pn->iterations > 0) patch_newton(md, n, pn);
   md->patch.local = 1;
+  md->t_assembly += cell_clock() - t0;
   *nfree = n;
   return 0;
 }

@@ -218,6 +218,8 @@ void cell_model_destroy(cell_model **pmd)
   free(md->patch.pend);
   free(md->patch.K);
   free(md->patch.b);
+  free(md->patch.r);
+  free(md->patch.dz);
   free(md->patch.elem);
   free(md);
   *pmd = NULL;

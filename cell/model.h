@@ -102,6 +102,7 @@ typedef struct cell_model {
     int *eq;                /* [ndof] the patch's equation of a free dof, else -1 */
     double *ut, *pend;      /* [ndof] the iterate before the correction, for the undo */
     double *K, *b;          /* the dense patch system, up to cap equations */
+    double *r, *dz;         /* ... its local Newton's residual and update */
     int cap;
     unsigned char *elem;    /* [nelem] the elements holding a node of the patch */
     int local;              /* the next assembly recomputes only those: the others' results

@@ -29,9 +29,23 @@ void cell_model_pend_clear(cell_model *md);
  * (its assembly must have kept them: CELL_ASM_DEFER or TANGENT), with every other dof
  * held and the pending ties taken onto their planes:
  *   K_pp dz_p = -(r_p + K_pc pend_c).
+ * Then, if pn asks for it, a local Newton on the patch alone: up to pn->iterations updates
+ * on the patch's own residual and element tangents, each shortened so that no dof moves
+ * further than pn->limit and halved up to pn->backtracks times until the 2-norm of the
+ * patch's residual falls by the factor 1 - pn->armijo s; it ends once the patch's largest
+ * residual is below pn->tol, and on any failure (an inadmissible element, a zero pivot,
+ * no decrease) at its last accepted iterate.
  * *nfree: the equations solved (0: no seed, more than max_eq of them, or a zero pivot; the
  * iterate is then unchanged).  cell_model_patch_undo restores the iterate before it. */
-int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, int *nfree);
+typedef struct {
+  int iterations;  /* local Newton updates after the linear correction (0: none) */
+  double tol;      /* ... until the patch's largest residual is below this (a force) */
+  double limit;    /* ... no dof moving further than this in one update (a length) */
+  int backtracks;  /* halvings of an update that does not decrease the residual */
+  double armijo;   /* sufficient decrease per unit step */
+} cell_patch_newton;
+int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
+                           int *nfree);
 void cell_model_patch_undo(cell_model *md);
 
 /* Dot product over the live equations (free dofs and live planes). */

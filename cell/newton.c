@@ -278,7 +278,12 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
     if (first && !patched && pr->patch && !md->damage_on && o->patch_tol > 0 &&
         (rn > o->patch_tol || md->npend > 0)) {
       int neq_patch;
-      CW_CALL(cell_model_patch_relax(md, o->patch_tol * fs, o->patch_max_eq, &neq_patch));
+      const cell_patch_newton pn = {.iterations = o->patch_iterations,
+                                    .tol = o->patch_local_tol * fs,
+                                    .limit = o->update_limit * cell_model_half_element(md),
+                                    .backtracks = o->max_backtracks,
+                                    .armijo = o->armijo};
+      CW_CALL(cell_model_patch_relax(md, o->patch_tol * fs, o->patch_max_eq, &pn, &neq_patch));
       patched = neq_patch > 0 ? 1 : 2;
       if (neq_patch > 0) {
         shown = (cell_newton_iterate){.kind = CELL_ITERATE_PATCH, .patch_eq = neq_patch,

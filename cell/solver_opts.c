@@ -79,6 +79,21 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
        * 1646 / 1681, and the first increment's cuts gone */
       .patch_tol = 0.1,
       .patch_max_eq = 400,
+      /* Then Newton on the patch alone (session 22), each update within update_limit and
+       * line-searched on the patch's residual, until its largest residual is below a
+       * hundredth of the force scale.  The linear correction leaves 0.1-0.2 of the force
+       * scale at the layer nodes under the front at N = 1080 (the points around them
+       * switch branch); the global updates that answered it were shortened by the update
+       * limit and backtracked, 4.1 of them per increment from residuals above 1e-2
+       * against 1.9 at N = 360.  Compaction to RD 0.90, one thread, Newton iterations
+       * with at most 4 / 8 / 16 local updates: N = 1080 1593 -> 1135 / 1090 / 1089
+       * (median 6 -> 4; with 8, solver.step_plastic 4.95e-4 / 5.05e-4: 1609 / 1614 ->
+       * 1128 / 1087), N = 360 919 -> 878 (its local solves end within 4).  A first
+       * version without the update limit went into the plastic zone's soft modes: 1359
+       * iterations and 4 cuts (with the limit 1155); twice the limit 1207; a local
+       * tolerance of 0.003 gained nothing (1148) */
+      .patch_iterations = 8,
+      .patch_local_tol = 0.01,
       /* the last increment scaled by dl / its growth: never more than doubled, never
        * below a tenth (the growth of a nearly arrested crack is tiny) */
       .process_ratio_min = 0.1,

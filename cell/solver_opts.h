@@ -46,6 +46,9 @@ typedef struct {
                              residual exceeds this, or that has new ties still to go onto
                              their plane, is corrected locally first (0: never) */
   int patch_max_eq;       /* ... unless the correction has more equations than this */
+  int patch_iterations;   /* ... then Newton on the patch alone, at most this many updates
+                             (each within update_limit, halved up to max_backtracks) ... */
+  double patch_local_tol; /* ... until its largest residual is below this (x force scale) */
   double process_ratio_min, process_ratio_max; /* fracture-process predictor: the last
                                   increment scaled by dl / its growth, clamped to these */
   double process_nudge;   /* ... without a usable last increment: the plane moves this

@@ -1899,9 +1899,12 @@ static void test_resume(void **state)
  * results with the copied stages' springback and contact radii; and --resume of the
  * complete file writes the same results again.  Before session 20 --resume read back only
  * the stages the scene lists: the probe started again from the undeformed cell (SN 0, at
- * once), and a complete run lost springback, Rx and Ry. */
+ * once), and a complete run lost springback, Rx and Ry.  The probe's step is small, so
+ * that SIGINT comes at its first increment; with 2e-5 the ejected state of session 22's
+ * compaction took the probe through its 200 crack jumps to a stop (3.8 s), with 3e-5 it
+ * ends in 1 s after 3 jumps. */
 #define LIFE48 "studies/default.ini", "--set", "geometry.hoop_elements=48"
-#define PROBE48 "--set", "run.stages=probe-normal", "--set", "probe.step=2e-5", "--set", \
+#define PROBE48 "--set", "run.stages=probe-normal", "--set", "probe.step=3e-5", "--set", \
                 "solver.max_step=1"
 static void test_resume_from(void **state)
 {
@@ -1921,7 +1924,7 @@ static void test_resume_from(void **state)
   expect_status(&a, CELL_EXIT_OK);
   finish(&a);
   cmd_free(&a);
-  /* the probe, uninterrupted (0.8 s here), and stopped by SIGINT at its first increment */
+  /* the probe, uninterrupted (1 s here), and stopped by SIGINT at its first increment */
   cmd_init(&b);
   cmd_args(&b, bin(), "run", LIFE48, "--from", src, PROBE48, "-o", u, "--quiet", (char *)NULL);
   b.timeout = 120;

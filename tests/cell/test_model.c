@@ -317,7 +317,7 @@ static void test_patch_correction(void **state)
   for (int d = 0; d < md->ndof; d++)
     if (md->route[d] == d) r0 = fmax(r0, fabs(md->rhs[d]));
   int neq = 0;
-  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &neq), 0);
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, NULL, &neq), 0);
   assert_true(neq >= 2 && neq < md->ndof / 4);
   double back = 0;
   for (int d = 0; d < md->ndof; d++) back = fmax(back, fabs(md->ut[d] - md->u[d]));
@@ -362,7 +362,7 @@ static void test_patch_correction(void **state)
   for (int d = 0; d < md->ndof; d++)
     if (md->route[d] == d) r1 = fmax(r1, fabs(md->rhs[d]));
   assert_true(r1 > 0.01 * r0); /* the offset of one node by eps, as r0 */
-  assert_int_equal(cell_model_patch_relax(md, INFINITY, 400, &neq), 0);
+  assert_int_equal(cell_model_patch_relax(md, INFINITY, 400, NULL, &neq), 0);
   assert_true(neq > 0);
   assert_int_equal(md->npend, 0);
   assert_true(md->ut[d0] == bc_plane_position(&md->pl[BC_TOP]) - m->X[d0]);
@@ -375,6 +375,95 @@ static void test_patch_correction(void **state)
     if (md->patch.eq[d] >= 0) rp = fmax(rp, fabs(md->rhs[d]));
   assert_true(rp < 1e-4 * r1);
   free(moved);
+  cell_model_destroy(&md);
+  cell_mesh_destroy(&m);
+}
+
+/* The largest residual over the patch's equations, from a full assembly. */
+static double patch_rows_residual(cell_model *md)
+{
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_RESIDUAL), 0);
+  double rp = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->patch.eq[d] >= 0) rp = fmax(rp, fabs(md->rhs[d]));
+  return rp;
+}
+
+/* The correction's local Newton (cell_patch_newton) solves the patch's nonlinear
+ * equations with every other dof held.  A compacted plastic cell with an interior node
+ * of the layer moved by 4 % of an element: the linear correction alone leaves its
+ * patch out of balance; the local Newton balances it to its tolerance, which the full
+ * assembly after it confirms (the patch's own residual is the whole one on its rows); an
+ * update limit holds every dof of the patch within it; and no update is ever taken that
+ * raises the patch's residual (one update with a tolerance it cannot reach). */
+static void test_patch_newton(void **state)
+{
+  (void)state;
+  cell_scene s;
+  cell_mesh *m;
+  cell_model *md;
+  compacted(&s, CW_PLANE_STRAIN, 1, -0.06, 6, &m, &md);
+  const size_t nu = md->ndof * sizeof(double);
+  double *moved = malloc(nu), *lin = malloc(nu);
+  assert_true(moved && lin);
+  /* the free inner node of the layer under the top plane's contact */
+  int n0 = -1;
+  double best = -1;
+  for (int e = 0; e < m->nelem; e++) {
+    if (m->eset[e] != CELL_SET_LAYER) continue;
+    for (int a = 0; a < 4; a++) {
+      const int n = m->conn[4 * e + a];
+      int on_arc = 0;
+      for (int k = 0; k < m->n_arc; k++) on_arc |= m->arc[k] == n;
+      if (on_arc || md->held[n] || md->route[2 * n] != 2 * n || md->route[2 * n + 1] != 2 * n + 1)
+        continue;
+      if (m->X[2 * n + 1] > best) best = m->X[2 * n + 1], n0 = n;
+    }
+  }
+  assert_true(n0 >= 0);
+  const double h = 2 * cell_model_half_element(md);
+  md->ut[2 * n0] += 0.04 * h;
+  md->ut[2 * n0 + 1] -= 0.02 * h;
+  cell_model_impose(md);
+  memcpy(moved, md->ut, nu);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  double r0 = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r0 = fmax(r0, fabs(md->rhs[d]));
+  /* the linear correction alone */
+  int neq = 0;
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, NULL, &neq), 0);
+  assert_true(neq > 0);
+  memcpy(lin, md->ut, nu);
+  const double r_lin = patch_rows_residual(md);
+  assert_true(r_lin > 1e-4 * r0); /* the plastic points: not linear */
+  /* with the local Newton, from the same iterate */
+  cell_patch_newton pn = {.iterations = 10, .tol = 1e-9 * r0, .limit = h, .backtracks = 4,
+                          .armijo = 1e-4};
+  memcpy(md->ut, moved, nu);
+  cell_model_impose(md);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  int neq2 = 0;
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &pn, &neq2), 0);
+  assert_int_equal(neq2, neq);
+  const double r_nl = patch_rows_residual(md);
+  assert_true(r_nl < pn.tol);
+  /* one update within a limit of a thousandth of the linear correction's largest move */
+  double dlin = 0;
+  for (int d = 0; d < md->ndof; d++) dlin = fmax(dlin, fabs(lin[d] - moved[d]));
+  pn = (cell_patch_newton){.iterations = 1, .tol = 0, .limit = 1e-3 * dlin, .backtracks = 4,
+                           .armijo = 1e-4};
+  memcpy(md->ut, moved, nu);
+  cell_model_impose(md);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &pn, &neq2), 0);
+  double dl = 0;
+  for (int d = 0; d < md->ndof; d++) dl = fmax(dl, fabs(md->ut[d] - lin[d]));
+  assert_true(dl <= pn.limit * (1 + 1e-12));
+  assert_true(patch_rows_residual(md) <= r_lin * (1 + 1e-12));
+  print_message("patch Newton: %d equations, residual %.2e of the first (the linear "
+                "correction alone %.2e)\n", neq, r_nl / r0, r_lin / r0);
+  free(moved), free(lin);
   cell_model_destroy(&md);
   cell_mesh_destroy(&m);
 }
@@ -631,6 +720,7 @@ int main(void)
       cmocka_unit_test(test_assembly_threads),
       cmocka_unit_test(test_deferred_tangent),
       cmocka_unit_test(test_patch_correction),
+      cmocka_unit_test(test_patch_newton),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
       cmocka_unit_test(test_crack_tip_failure),
