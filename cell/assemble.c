@@ -543,21 +543,24 @@ static int patch_residual(cell_model *md, int n, double *r, double *rmax, double
   return 0;
 }
 
-/* The patch's dofs moved by s dz (dz over its n equations). */
-static void patch_move(cell_model *md, const double *dz, double s)
+/* The patch's dofs set to z0 + s dz (both over its n equations): every try of the line
+ * search starts from the same z0, so a rejected update leaves the patch exactly there. */
+static void patch_set(cell_model *md, const double *z0, const double *dz, double s)
 {
   const int *eq = md->patch.eq;
   for (int d = 0; d < md->ndof; d++)
-    if (eq[d] >= 0) md->ut[d] += s * dz[eq[d]];
+    if (eq[d] >= 0) md->ut[d] = z0[eq[d]] + s * dz[eq[d]];
   cell_model_impose(md);
 }
 
 /* The local Newton after the linear correction (model_impl.h, cell_patch_newton).  On
- * any failure -- an inadmissible element, a zero pivot, no decrease after the last
- * halving -- the patch stays at its last accepted iterate. */
+ * any failure -- an inadmissible element, a zero pivot or a non-finite update, no
+ * decrease after the last halving -- the patch stays at its last accepted iterate. */
 static void patch_newton(cell_model *md, int n, const cell_patch_newton *pn)
 {
   double *K = md->patch.K, *b = md->patch.b, *r = md->patch.r, *dz = md->patch.dz;
+  double *z0 = md->patch.z0;
+  const int *eq = md->patch.eq;
   double rmax, r2;
   if (patch_residual(md, n, r, &rmax, &r2)) return;
   for (int it = 0; it < pn->iterations && rmax > pn->tol; it++) {
@@ -565,13 +568,18 @@ static void patch_newton(cell_model *md, int n, const cell_patch_newton *pn)
     patch_system(md, n, K, b);
     if (!dense_solve(n, K, b)) return;
     double dmax = 0;
-    for (int i = 0; i < n; i++) dmax = fmax(dmax, fabs(b[i]));
+    for (int i = 0; i < n; i++) {
+      if (!isfinite(b[i])) return;
+      dmax = fmax(dmax, fabs(b[i]));
+    }
     const double cut = dmax > pn->limit ? pn->limit / dmax : 1;
     for (int i = 0; i < n; i++) dz[i] = cut * b[i];
+    for (int d = 0; d < md->ndof; d++)
+      if (eq[d] >= 0) z0[eq[d]] = md->ut[d];
     const double r2_from = r2;
     double s = 1;
-    patch_move(md, dz, 1);
     for (int tries = 0;; tries++) {
+      patch_set(md, z0, dz, s);
       double rm, q;
       if (!patch_residual(md, n, r, &rm, &q) && q <= (1 - pn->armijo * s) * r2_from) {
         rmax = rm, r2 = q;
@@ -579,17 +587,16 @@ static void patch_newton(cell_model *md, int n, const cell_patch_newton *pn)
       }
       if (tries == pn->backtracks) { /* back to the last accepted iterate (the assembly
                                         after the correction evaluates its elements) */
-        patch_move(md, dz, -s);
+        patch_set(md, z0, dz, 0);
         return;
       }
-      patch_move(md, dz, -0.5 * s);
       s *= 0.5;
     }
   }
 }
 
-int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
-                           int *nfree)
+static int patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
+                       int *nfree)
 {
   const cell_mesh *m = md->m;
   int *mark = md->patch.mark, *eq = md->patch.eq;
@@ -610,17 +617,17 @@ int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_p
   for (int d = 0; d < md->ndof; d++) eq[d] = md->route[d] == d && mark[d / 2] ? n++ : -1;
   if (n == 0 || n > max_eq) return 0;
   if (md->patch.cap < max_eq) {
-    double **w[4] = {&md->patch.K, &md->patch.b, &md->patch.r, &md->patch.dz};
-    for (int k = 0; k < 4; k++) free(*w[k]), *w[k] = NULL;
+    double **w[5] = {&md->patch.K, &md->patch.b, &md->patch.r, &md->patch.dz, &md->patch.z0};
+    for (int k = 0; k < 5; k++) free(*w[k]), *w[k] = NULL;
     md->patch.cap = 0;
     CW_CALLOC(md->patch.K, (size_t)max_eq * max_eq);
     CW_CALLOC(md->patch.b, max_eq);
     CW_CALLOC(md->patch.r, max_eq);
     CW_CALLOC(md->patch.dz, max_eq);
+    CW_CALLOC(md->patch.z0, max_eq);
     md->patch.cap = max_eq;
   }
   double *K = md->patch.K, *b = md->patch.b;
-  const double t0 = cell_clock();
   for (int d = 0; d < md->ndof; d++)
     if (eq[d] >= 0) b[eq[d]] = -md->rhs[d];
   patch_system(md, n, K, b);
@@ -633,9 +640,17 @@ int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_p
   cell_model_impose(md);
   if (pn && pn->iterations > 0) patch_newton(md, n, pn);
   md->patch.local = 1;
-  md->t_assembly += cell_clock() - t0;
   *nfree = n;
   return 0;
+}
+
+int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
+                           int *nfree)
+{
+  const double t0 = cell_clock(); /* the correction's work counts as assembly */
+  const int rc = patch_relax(md, rmax, max_eq, pn, nfree);
+  md->t_assembly += cell_clock() - t0;
+  return rc;
 }
 
 void cell_model_patch_undo(cell_model *md)

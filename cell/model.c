@@ -220,6 +220,7 @@ void cell_model_destroy(cell_model **pmd)
   free(md->patch.b);
   free(md->patch.r);
   free(md->patch.dz);
+  free(md->patch.z0);
   free(md->patch.elem);
   free(md);
   *pmd = NULL;

@@ -102,7 +102,7 @@ typedef struct cell_model {
     int *eq;                /* [ndof] the patch's equation of a free dof, else -1 */
     double *ut, *pend;      /* [ndof] the iterate before the correction, for the undo */
     double *K, *b;          /* the dense patch system, up to cap equations */
-    double *r, *dz;         /* ... its local Newton's residual and update */
+    double *r, *dz, *z0;    /* ... its local Newton's residual, update and start */
     int cap;
     unsigned char *elem;    /* [nelem] the elements holding a node of the patch */
     int local;              /* the next assembly recomputes only those: the others' results
@@ -116,7 +116,8 @@ typedef struct cell_model {
   int n_assembly, n_iterations;
   int n_commit;             /* changes of the committed state: commits, crack-tip failures,
                                loads (a stale checkpoint mark: stage_resume.c) */
-  double t_assembly;
+  double t_assembly;         /* seconds in assemblies and the predictor's local correction
+                               (its dense solves included) */
 } cell_model;
 
 /* Build the model of scene sc on mesh m: materials, pattern, virgin state, planes at

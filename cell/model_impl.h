@@ -22,6 +22,15 @@ void cell_model_pend_new_ties(cell_model *md);
 void cell_model_pend_scale(cell_model *md, double s);
 void cell_model_pend_clear(cell_model *md);
 
+/* The local Newton of the predictor's correction (cell_model_patch_relax, below). */
+typedef struct {
+  int iterations;  /* local Newton updates after the linear correction (0: none) */
+  double tol;      /* ... until the patch's largest residual is below this (a force) */
+  double limit;    /* ... no dof moving further than this in one update (a length) */
+  int backtracks;  /* halvings of an update that does not decrease the residual */
+  double armijo;   /* sufficient decrease per unit step */
+} cell_patch_newton;
+
 /* The predictor's local correction (newton.c says when).  Seeds: the nodes with a free
  * dof whose residual exceeds rmax, and the nodes tied since the last update whose way onto
  * the plane is still to go (md->pend).  The free dofs of the seeds and of every node that
@@ -33,17 +42,10 @@ void cell_model_pend_clear(cell_model *md);
  * on the patch's own residual and element tangents, each shortened so that no dof moves
  * further than pn->limit and halved up to pn->backtracks times until the 2-norm of the
  * patch's residual falls by the factor 1 - pn->armijo s; it ends once the patch's largest
- * residual is below pn->tol, and on any failure (an inadmissible element, a zero pivot,
- * no decrease) at its last accepted iterate.
+ * residual is below pn->tol, and on any failure (an inadmissible element, a zero pivot or
+ * a non-finite update, no decrease) at its last accepted iterate, exactly.
  * *nfree: the equations solved (0: no seed, more than max_eq of them, or a zero pivot; the
  * iterate is then unchanged).  cell_model_patch_undo restores the iterate before it. */
-typedef struct {
-  int iterations;  /* local Newton updates after the linear correction (0: none) */
-  double tol;      /* ... until the patch's largest residual is below this (a force) */
-  double limit;    /* ... no dof moving further than this in one update (a length) */
-  int backtracks;  /* halvings of an update that does not decrease the residual */
-  double armijo;   /* sufficient decrease per unit step */
-} cell_patch_newton;
 int cell_model_patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch_newton *pn,
                            int *nfree);
 void cell_model_patch_undo(cell_model *md);

@@ -393,9 +393,10 @@ static double patch_rows_residual(cell_model *md)
  * equations with every other dof held.  A compacted plastic cell with an interior node
  * of the layer moved by 4 % of an element: the linear correction alone leaves its
  * patch out of balance; the local Newton balances it to its tolerance, which the full
- * assembly after it confirms (the patch's own residual is the whole one on its rows); an
- * update limit holds every dof of the patch within it; and no update is ever taken that
- * raises the patch's residual (one update with a tolerance it cannot reach). */
+ * assembly after it confirms (the patch's own residual is the whole one on its rows); the
+ * undo restores the iterate before the correction; with a decrease no update can give,
+ * every update is rejected and the patch stays exactly at the linear correction; and an
+ * update limit holds every dof of the patch within it, the update still taken. */
 static void test_patch_newton(void **state)
 {
   (void)state;
@@ -448,6 +449,15 @@ static void test_patch_newton(void **state)
   assert_int_equal(neq2, neq);
   const double r_nl = patch_rows_residual(md);
   assert_true(r_nl < pn.tol);
+  cell_model_patch_undo(md); /* back to the moved iterate, after the Newton steps too */
+  assert_memory_equal(moved, md->ut, nu);
+  /* a decrease no update can give: every update is rejected, and the patch is left
+   * exactly at the linear correction */
+  pn = (cell_patch_newton){.iterations = 3, .tol = 0, .limit = h, .backtracks = 2,
+                           .armijo = 1e6};
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &pn, &neq2), 0);
+  assert_memory_equal(lin, md->ut, nu);
   /* one update within a limit of a thousandth of the linear correction's largest move */
   double dlin = 0;
   for (int d = 0; d < md->ndof; d++) dlin = fmax(dlin, fabs(lin[d] - moved[d]));
@@ -460,6 +470,7 @@ static void test_patch_newton(void **state)
   double dl = 0;
   for (int d = 0; d < md->ndof; d++) dl = fmax(dl, fabs(md->ut[d] - lin[d]));
   assert_true(dl <= pn.limit * (1 + 1e-12));
+  assert_true(dl >= 0.5 * pn.limit); /* the update was taken, shortened to the limit */
   assert_true(patch_rows_residual(md) <= r_lin * (1 + 1e-12));
   print_message("patch Newton: %d equations, residual %.2e of the first (the linear "
                 "correction alone %.2e)\n", neq, r_nl / r0, r_lin / r0);
