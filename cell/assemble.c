@@ -563,7 +563,7 @@ static void patch_newton(cell_model *md, int n, const cell_patch_newton *pn)
   const int *eq = md->patch.eq;
   double rmax, r2;
   if (patch_residual(md, n, r, &rmax, &r2)) return;
-  for (int it = 0; it < pn->iterations && rmax > pn->tol; it++) {
+  for (int it = 0; it < pn->iterations && rmax > pn->tol; it++, md->patch.updates++) {
     for (int i = 0; i < n; i++) b[i] = -r[i];
     patch_system(md, n, K, b);
     if (!dense_solve(n, K, b)) return;
@@ -601,6 +601,7 @@ static int patch_relax(cell_model *md, double rmax, int max_eq, const cell_patch
   const cell_mesh *m = md->m;
   int *mark = md->patch.mark, *eq = md->patch.eq;
   *nfree = 0;
+  md->patch.updates = 0;
   if (!md->tangent_due) return CW_ERROR(CW_ERR_INTERNAL, "patch: the iterate kept no tangents");
   memset(mark, 0, md->nnode * sizeof(int));
   int seeds = 0;

@@ -103,6 +103,7 @@ typedef struct cell_model {
     double *ut, *pend;      /* [ndof] the iterate before the correction, for the undo */
     double *K, *b;          /* the dense patch system, up to cap equations */
     double *r, *dz, *z0;    /* ... its local Newton's residual, update and start */
+    int updates;            /* the local Newton's accepted updates in the last correction */
     int cap;
     unsigned char *elem;    /* [nelem] the elements holding a node of the patch */
     int local;              /* the next assembly recomputes only those: the others' results

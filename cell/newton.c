@@ -287,7 +287,7 @@ int cell_newton_solve(cell_model *md, const cell_constraint *c, const cell_newto
       patched = neq_patch > 0 ? 1 : 2;
       if (neq_patch > 0) {
         shown = (cell_newton_iterate){.kind = CELL_ITERATE_PATCH, .patch_eq = neq_patch,
-                                      .moved = -1};
+                                      .patch_updates = md->patch.updates, .moved = -1};
         continue;
       }
     }

@@ -88,7 +88,8 @@ typedef struct cell_newton_iterate {
   double reach;            /* an update's largest nodal component over half an element,
                               before the update limit shortened it (0: none) */
   int moved;               /* ... and its node (-1: none) */
-  int patch_eq;            /* CELL_ITERATE_PATCH: the equations the correction solved */
+  int patch_eq;            /* CELL_ITERATE_PATCH: the equations the correction solved ... */
+  int patch_updates;       /* ... and its local Newton's accepted updates */
 } cell_newton_iterate;
 
 typedef enum { CELL_CON_POSITION, CELL_CON_ARC, CELL_CON_PROCESS } cell_con_kind;

@@ -136,6 +136,7 @@ static void newton_monitor(void *ctx, cell_stage_id stage, int inc, const cell_n
   if (it->node >= 0) snprintf(worst, sizeof worst, "node %d", it->node);
   /* the update's largest nodal move, in half elements, before the limit shortened it */
   if (it->moved >= 0) printf("%-11s  du %9.3g h/2 node %d\n", worst, it->reach, it->moved);
+  else if (it->kind == CELL_ITERATE_PATCH) printf("%-11s  local %d\n", worst, it->patch_updates);
   else printf("%s\n", worst);
   fflush(stdout);
 }

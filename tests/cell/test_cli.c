@@ -2212,7 +2212,8 @@ static void test_monitor_report(void **state)
  * (|r| at most the default solver.tol_force, 1e-5 in cell/scene.c) and its iteration number
  * is the accept line's count; a release, backtrack or patch line (the predictor's local
  * correction) adds no iteration (the same number as the line before it); an update line
- * names its largest nodal move in half elements, consistent with its length. */
+ * names its largest nodal move in half elements, consistent with its length; a patch line
+ * its local Newton's updates. */
 static void test_monitor_newton(void **state)
 {
   tcase *t = *state;
@@ -2225,7 +2226,7 @@ static void test_monitor_newton(void **state)
   c.timeout = 30;
   cmd_run(&c);
   expect_status(&c, CELL_EXIT_OK);
-  int accepted = 0, newton = 0, bad = 0, last_it = -1, prev_it = -1;
+  int accepted = 0, newton = 0, bad = 0, last_it = -1, prev_it = -1, patches = 0;
   double last_r = INFINITY;
   for (const char *l = out_of(&c); *l;) {
     const char *e = strchr(l, '\n');
@@ -2260,6 +2261,13 @@ static void test_monitor_newton(void **state)
           else if (s >= 1 ? reach > 1.005 * lim : fabs(s - lim / reach) > 6e-4)
             bad++;
         }
+        /* a patch line names its local Newton's updates: 0 to patch_iterations (8) */
+        if (!strcmp(led, "patch")) {
+          int k = -1;
+          const char *pl = strstr(line, "  local ");
+          patches++;
+          if (!pl || sscanf(pl, "  local %d", &k) != 1 || k < 0 || k > 8) bad++;
+        }
         prev_it = last_it = it;
         last_r = r;
       }
@@ -2275,8 +2283,8 @@ static void test_monitor_newton(void **state)
     }
     l += n + (e ? 1 : 0);
   }
-  expect(&c, accepted > 0 && newton > accepted, "%d accepted increments, %d Newton lines",
-         accepted, newton);
+  expect(&c, accepted > 0 && newton > accepted && patches > 0,
+         "%d accepted increments, %d Newton lines, %d patch lines", accepted, newton, patches);
   expect(&c, bad == 0, "every line well formed and consistent (%d not)", bad);
   finish(&c);
   cmd_free(&c);
