@@ -281,6 +281,27 @@ static void test_deferred_tangent(void **state)
   cell_mesh_destroy(&m);
 }
 
+/* Node n: a free node (both dofs live, not held) off the arc? */
+static int free_interior(const cell_model *md, int n)
+{
+  for (int k = 0; k < md->m->n_arc; k++)
+    if (md->m->arc[k] == n) return 0;
+  return !md->held[n] && md->route[2 * n] == 2 * n && md->route[2 * n + 1] == 2 * n + 1;
+}
+
+/* The iterate u (copied into md->ut), routed and assembled with its tangents kept; its
+ * largest live residual. */
+static double assemble_at(cell_model *md, const double *u)
+{
+  if (u != md->ut) memcpy(md->ut, u, md->ndof * sizeof(double));
+  cell_model_impose(md);
+  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  double r = 0;
+  for (int d = 0; d < md->ndof; d++)
+    if (md->route[d] == d) r = fmax(r, fabs(md->rhs[d]));
+  return r;
+}
+
 /* The predictor's local correction (cell_model_patch_relax) solves the linearized
  * equations of its patch exactly.  A compacted elastic cell with one interior node moved
  * by eps: the patch around it takes the node back to the equilibrium, to O(eps^2), and
@@ -301,21 +322,14 @@ static void test_patch_correction(void **state)
   /* an interior node of the core, free in both directions */
   int n0 = -1;
   for (int n = 0; n < md->nnode && n0 < 0; n++)
-    if (md->route[2 * n] == 2 * n && md->route[2 * n + 1] == 2 * n + 1 && !md->held[n]) {
-      int on_arc = 0;
-      for (int k = 0; k < m->n_arc; k++) on_arc |= m->arc[k] == n;
-      if (!on_arc) n0 = n;
-    }
+    if (free_interior(md, n)) n0 = n;
   assert_true(n0 >= 0);
   const double eps = 1e-6 * s.radius;
   md->ut[2 * n0] += eps;
   md->ut[2 * n0 + 1] -= 0.5 * eps;
   cell_model_impose(md);
   memcpy(moved, md->ut, nu);
-  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
-  double r0 = 0;
-  for (int d = 0; d < md->ndof; d++)
-    if (md->route[d] == d) r0 = fmax(r0, fabs(md->rhs[d]));
+  const double r0 = assemble_at(md, md->ut);
   int neq = 0;
   assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, NULL, &neq), 0);
   assert_true(neq >= 2 && neq < md->ndof / 4);
@@ -357,10 +371,7 @@ static void test_patch_correction(void **state)
   md->npend = 1;
   cell_model_impose(md);
   assert_true(fabs(md->ut[d0] - md->u[d0] + eps) < 1e-3 * eps);
-  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
-  double r1 = 0;
-  for (int d = 0; d < md->ndof; d++)
-    if (md->route[d] == d) r1 = fmax(r1, fabs(md->rhs[d]));
+  const double r1 = assemble_at(md, md->ut);
   assert_true(r1 > 0.01 * r0); /* the offset of one node by eps, as r0 */
   assert_int_equal(cell_model_patch_relax(md, INFINITY, 400, NULL, &neq), 0);
   assert_true(neq > 0);
@@ -414,11 +425,7 @@ static void test_patch_newton(void **state)
     if (m->eset[e] != CELL_SET_LAYER) continue;
     for (int a = 0; a < 4; a++) {
       const int n = m->conn[4 * e + a];
-      int on_arc = 0;
-      for (int k = 0; k < m->n_arc; k++) on_arc |= m->arc[k] == n;
-      if (on_arc || md->held[n] || md->route[2 * n] != 2 * n || md->route[2 * n + 1] != 2 * n + 1)
-        continue;
-      if (m->X[2 * n + 1] > best) best = m->X[2 * n + 1], n0 = n;
+      if (free_interior(md, n) && m->X[2 * n + 1] > best) best = m->X[2 * n + 1], n0 = n;
     }
   }
   assert_true(n0 >= 0);
@@ -427,10 +434,7 @@ static void test_patch_newton(void **state)
   md->ut[2 * n0 + 1] -= 0.02 * h;
   cell_model_impose(md);
   memcpy(moved, md->ut, nu);
-  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
-  double r0 = 0;
-  for (int d = 0; d < md->ndof; d++)
-    if (md->route[d] == d) r0 = fmax(r0, fabs(md->rhs[d]));
+  const double r0 = assemble_at(md, md->ut);
   /* the linear correction alone */
   int neq = 0;
   assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, NULL, &neq), 0);
@@ -441,9 +445,7 @@ static void test_patch_newton(void **state)
   /* with the local Newton, from the same iterate */
   cell_patch_newton pn = {.iterations = 10, .tol = 1e-9 * r0, .limit = h, .backtracks = 4,
                           .armijo = 1e-4};
-  memcpy(md->ut, moved, nu);
-  cell_model_impose(md);
-  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assemble_at(md, moved);
   int neq2 = 0;
   assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &pn, &neq2), 0);
   assert_int_equal(neq2, neq);
@@ -463,9 +465,7 @@ static void test_patch_newton(void **state)
   for (int d = 0; d < md->ndof; d++) dlin = fmax(dlin, fabs(lin[d] - moved[d]));
   pn = (cell_patch_newton){.iterations = 1, .tol = 0, .limit = 1e-3 * dlin, .backtracks = 4,
                            .armijo = 1e-4};
-  memcpy(md->ut, moved, nu);
-  cell_model_impose(md);
-  assert_int_equal(cell_model_assemble_mode(md, CELL_ASM_DEFER), 0);
+  assemble_at(md, moved);
   assert_int_equal(cell_model_patch_relax(md, 0.5 * r0, 400, &pn, &neq2), 0);
   double dl = 0;
   for (int d = 0; d < md->ndof; d++) dl = fmax(dl, fabs(md->ut[d] - lin[d]));
