@@ -269,6 +269,10 @@ static void fd_tangent_damage(cw_kind kind, int element_damage)
   for (int g = 0; g < 4; g++) {
     st[g] = tr[g];
     st[g].omega = 1.2;
+    /* already damaged (D = 0.3, its plastic displacement to match), so that the
+     * tangent's (1 - Dv) scaling and its damage term act at a damaged state */
+    st[g].upl = -mp.G / mp.sigma_y * log(1 - 0.3);
+    st[g].D = st[g].Dv = 0.3;
     assert_true(st[g].eqps > 0);
   }
   for (int i = 0; i < 8; i++) u[i] = 1.3 * u1[i] + 0.004 * (i % 3);
