@@ -254,7 +254,13 @@ static const scene_key keys[NKEY] = {
                    .doc = "Newton: |residual| <= tol_force * reaction scale"},
   [K_TOL_DISP] = {KD("solver", "tol_disp"), .def = "1e-10", OPEN(0, 1), AT(tol_disp),
                   .doc = "a penetration below tol_disp * R is not acted on (no tie)"},
-  [K_MAX_IT] = {KI("solver", "max_iterations"), .def = "25", GE(1), AT(max_iterations),
+  /* 15, not 25 (session 24): an increment that needs more than 15 rarely converges
+   * (7 of the default probe-normal's 135 accepted ones did), and a failed one runs to
+   * the limit: the default life took 13 % fewer iterations on six copies, the damaging
+   * stages of the N = 360 / 1080 RD 0.979 matrix 5-34 % fewer, every hard case
+   * completes and the crack-tip failures at N = 1080 fall from 41 to 4 (README, "How
+   * fast it is", session 24's row) */
+  [K_MAX_IT] = {KI("solver", "max_iterations"), .def = "15", GE(1), AT(max_iterations),
                 .doc = "Newton iterations before an increment is cut, counted from the last "
                        "release of tied nodes (at most 4 times this in all)"},
   [K_TARGET_IT] = {KI("solver", "target_iterations"), .def = "12", GE(1),

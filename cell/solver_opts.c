@@ -16,7 +16,8 @@ cell_newton_opts cell_newton_opts_default(const cell_scene *sc)
        * step: the plane-strain validation at N = 1080 stopped in unloading at the
        * minimum step with 13 nodes still to peel after 25 iterations.  Counted from the
        * last release, with 4 x max_iterations in all, it unloads in 67 increments
-       * without a cut. */
+       * without a cut (with max_iterations 15 since session 24: the same path, 277
+       * unloading iterations, its largest increment 19). */
       .release_budget = 4,
       .max_toggles = sc->max_toggles,
       .tol_release = sc->tol_release,
@@ -179,7 +180,7 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .relax_min = 1e-6,
       .relax_growth = 2,
       .relax_lag = 1e-6,
-      /* 12, not the scene's 25: a relaxation step converges in 0-9 iterations (3 of 548
+      /* 12, not the scene's 15 (25 when this was measured): a relaxation step converges in 0-9 iterations (3 of 548
        * took 13-20, default probe-normal, two copies), and one that does not crawls
        * along a crack-tip mode to the limit, then its step is quartered anyway.  Those
        * failed steps took 2073 of the default probe-normal's 7156 assemblies.  Twelve

@@ -273,7 +273,7 @@ static void test_defaults(void **state)
   EXPECT_D(viscosity, 0);
   EXPECT_D(tol_force, 1e-5);
   EXPECT_D(tol_disp, 1e-10);
-  EXPECT_I(max_iterations, 25);
+  EXPECT_I(max_iterations, 15);
   EXPECT_I(target_iterations, 12);
   EXPECT_D(step_growth, 1.5);
   EXPECT_D(step_cut, 0.5);

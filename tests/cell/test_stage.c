@@ -423,8 +423,11 @@ static void test_monitor_account(void **state)
    * the default before session 16): its probes' cracks run, jump after jump (11 cuts of
    * a running crack measured).  With the default half step the restarts pass and no
    * crack runs at N = 24.  G was 0.002 until the predictor's local correction changed
-   * the compaction's path (fa8f197): that crack no longer ran; 0.0018-0.0021 run */
-  account_life(0.0021, 200, 1, total, running, restarts, domain);
+   * the compaction's path (fa8f197): that crack no longer ran; 0.0018-0.0021 ran.  G
+   * was 0.0021 until solver.max_iterations went from 25 to 15 (session 24): with 15,
+   * 0.0017-0.0022 take no restart as the next jump, 0.0016 and 0.0023-0.0025 do (10,
+   * 30, 39, 47 restarts) */
+  account_life(0.0024, 200, 1, total, running, restarts, domain);
   print_message("the arc's cuts at an inverted element: at most %d in a row (the limit %d)\n",
                 domain[0], domain[1]);
   print_message("running crack: %d cuts, %d not followed by a remedy; %d restarts taken as "
@@ -438,7 +441,7 @@ static void test_monitor_account(void **state)
   /* a probe's running crack past the peak jumps again at its restart without a trial
    * (remedy.c), and before the peak a failed trial of one is a stall at once
    * (control_disp.c): the next event is a remedy either way.  These lives' cracks run past
-   * the peak only (before the rule, 11 running cuts of the third one were measured; now 25
+   * the peak only (before the rule, 11 running cuts of the third one were measured; now 39
    * restarts are taken as the next jump) */
   assert_true(running[2] > 0);
   assert_int_equal(running[1], 0);
