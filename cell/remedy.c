@@ -232,7 +232,16 @@ static int disp_ladder(cell_stepper *S, const cell_trial *t)
  * between, the restart's trial fails at the iteration limit (cell_disp_cut then goes
  * straight to the stalled step, and the next jump follows), so the next jump is taken at
  * once.  Past the peak only, as the stepper knows it: the arc was started (the force fell
- * after an accepted increment; with probe.arclength = 0 the rule is off).  Before it,
+ * after an accepted increment; with probe.arclength = 0 the rule is off) and the force is
+ * now running_drop (1 %) below the peak so far.  The arc alone is no sign: it starts at
+ * the first dip of the force, often long before the peak (the default probe-normal's at
+ * 0.65 of it).  With probe.step 1.25e-4 (a quarter of the default) the rule without the
+ * margin took every restart after a dip (0.31 of the peak) as a running crack's next
+ * jump, each moving the plane by the stalled step (7.8e-6 R) while the force still rose:
+ * the 200 crack jumps ran out before the peak, and the stage stopped at an inverted
+ * element: in all seven default lives with every step quartered (2865-3000 increments)
+ * and in probe-normal alone from the default's ejected state (2286; with the margin 511
+ * increments to the end, SN 0.19839).  Before the peak
  * such a restart can pass: probe-normal of the default with probe.step 4.95e-4 passed
  * one after two jumps 13 increments before its peak, and skipping it ran the crack in 81
  * jumps instead of 16 (SN +0.7 %).  Measured on the default probe-normal from its
@@ -241,7 +250,9 @@ static int disp_ladder(cell_stepper *S, const cell_trial *t)
  * last digit. */
 int cell_remedy_running_due(const cell_stepper *S)
 {
-  return !S->ac.on && S->count[CELL_COUNT_TO_ARC] > 0 && cell_disp_crack_running(&S->dc, S) &&
+  return !S->ac.on && S->count[CELL_COUNT_TO_ARC] > 0 &&
+         cell_stepper_tension(S) < (1 - S->so->running_drop) * S->peak &&
+         cell_disp_crack_running(&S->dc, S) &&
          S->count[CELL_COUNT_CRACK_JUMP] < S->so->max_crack_jumps;
 }
 

@@ -170,6 +170,12 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
        * one it was cut to */
       .restart_step = 0.5,
       .max_crack_jumps = sc->crack_jumps,
+      /* 1 %, not 0 (session 24).  A restart after two jumps is skipped as a running
+       * crack's next jump only well past the peak: at a dip before it the relaxation leaves
+       * the force 0.2 % below the running peak (probe-normal of the default with
+       * probe.step 1.25e-4), past it the default's skipped restarts sit 1.5-12 % below
+       * (0.985-0.876 of the peak) */
+      .running_drop = 0.01,
       /* the jump's viscous damage: time mu = 1, first pseudo-time step mu/8 (the damage
        * lags, the softening that stalled the rate-independent step is eight times
        * gentler); a failed step quarters, a successful one doubles */

@@ -104,6 +104,8 @@ typedef struct {
   double restart_step;    /* after a crack jump or a crack-tip failure, displacement
                              control goes on with this fraction of the stage's step */
   int max_crack_jumps;    /* scene: crack jumps resolved by relaxation per stage */
+  double running_drop;    /* a probe is past its peak for the running-crack rule once its
+                             force is this fraction below the peak (remedy.c) */
   double relax_viscosity; /* the jump's viscous damage: time mu */
   double relax_first;     /* first relaxation step, relative to mu */
   int relax_steps;        /* relaxation increments (successful or not) at most */

@@ -250,6 +250,8 @@ typedef struct {
    * often, and how often the next event was not that jump's (its relaxation increments, its
    * remedy line, a crack tip or the end) */
   int skipped, skip_pending, skip_missed;
+  /* the increment after which the first of them was taken (-1: none) */
+  int first_skip_inc;
   /* the arc's cuts at an inverted element (remedy.c: arc_domain_stall): the current run of
    * them in one increment and the longest */
   int domain_run, domain_max;
@@ -271,6 +273,7 @@ static void count_event(void *ctx, const cell_step_event *ev)
     t->skipped++;
     t->skip_pending = 1;
     if (t->to_arc == 0) t->skip_missed++; /* past the peak only */
+    if (t->first_skip_inc < 0) t->first_skip_inc = ev->inc;
     return; /* no trial, no count of the stage's */
   }
   if (t->running_pending) {
@@ -366,7 +369,8 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
     if (restart_step > 0) d.step_opts.restart_step = restart_step;
     cell_stage_record r;
     assert_int_equal(cell_record_init(&r, ids[i], m->n_arc), 0);
-    tally t = {.restart_size = d.step * fmax(d.step_opts.restart_step, d.step_opts.stall_step)};
+    tally t = {.restart_size = d.step * fmax(d.step_opts.restart_step, d.step_opts.stall_step),
+               .first_skip_inc = -1};
     const cell_stage_hooks hk = {.monitor = count_event, .mctx = &t};
     assert_int_equal(cell_stage_run(md, &d, &hk, &r), 0);
     if (!(t.accept + t.relax == r.increments && t.cut == r.cuts && t.end == 1 &&
@@ -400,6 +404,20 @@ static void account_life(double G, int crack_jumps, double restart_step, int tot
     if (t.domain_max > domain[0]) domain[0] = t.domain_max;
     domain[1] = d.step_opts.arc_domain_cuts;
     if (d.end == CELL_END_PROBE) { /* the rule is the probes' (control_disp.c) */
+      /* the running-crack rule skips restarts past the peak only (remedy.c): the first
+       * skip comes after the increment of the stage's largest force.  An arc started at
+       * a dip before the peak does not make it past.  These N = 24 lives keep to it with
+       * and without the rule's running_drop (also at probe.step 1.25e-4 and 2.5e-4); the
+       * case that broke it is N = 360's (the golden case pnq of make regress) */
+      const int col = ids[i] == CELL_STAGE_PROBE_NORMAL ? CELL_H_FY : CELL_H_FX;
+      int peak_row = 0;
+      for (int k = 1; k < r.nrow; k++)
+        if (-r.rows[k * CELL_H_NCOL + col] > -r.rows[peak_row * CELL_H_NCOL + col]) peak_row = k;
+      if (t.first_skip_inc >= 0 && t.first_skip_inc < peak_row) {
+        print_error("%s: a restart skipped after increment %d, the peak at %d\n",
+                    cell_stage_name(ids[i]), t.first_skip_inc, peak_row);
+        fail();
+      }
       running[0] += t.running_cuts;
       running[1] += t.running_missed;
       running[2] += t.skipped;
