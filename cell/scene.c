@@ -258,8 +258,8 @@ static const scene_key keys[NKEY] = {
    * (7 of the default probe-normal's 135 accepted ones did), and a failed one runs to
    * the limit: the default life took 13 % fewer iterations on six copies, the damaging
    * stages of the N = 360 / 1080 RD 0.979 matrix 5-34 % fewer, every hard case
-   * completes and the crack-tip failures at N = 1080 fall from 41 to 4 (README, "How
-   * fast it is", session 24's row) */
+   * completes and the crack-tip failures at N = 1080 fall from 41 to 4 (README, under
+   * "Limits, measured": "solver.max_iterations 15 instead of 25") */
   [K_MAX_IT] = {KI("solver", "max_iterations"), .def = "15", GE(1), AT(max_iterations),
                 .doc = "Newton iterations before an increment is cut, counted from the last "
                        "release of tied nodes (at most 4 times this in all)"},

@@ -186,13 +186,14 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
       .relax_min = 1e-6,
       .relax_growth = 2,
       .relax_lag = 1e-6,
-      /* 12, not the scene's 15 (25 when this was measured): a relaxation step converges in 0-9 iterations (3 of 548
-       * took 13-20, default probe-normal, two copies), and one that does not crawls
-       * along a crack-tip mode to the limit, then its step is quartered anyway.  Those
-       * failed steps took 2073 of the default probe-normal's 7156 assemblies.  Twelve
-       * copies of it (probe.step 0.97-1.03 times 5e-4, one thread): 2147 Newton
-       * iterations on the mean against 2364, every copy 4-16 % fewer; SN the same in 11
-       * copies and -0.29 % in one; crack-tip failures 1.92 against 1.83 per copy */
+      /* 12, not the scene's 15 (25 when this was measured): a relaxation step converges
+       * in 0-9 iterations (3 of 548 took 13-20, default probe-normal, two copies), and
+       * one that does not crawls along a crack-tip mode to the limit, then its step is
+       * quartered anyway.  Those failed steps took 2073 of the default probe-normal's
+       * 7156 assemblies.  Twelve copies of it (probe.step 0.97-1.03 times 5e-4, one
+       * thread): 2147 Newton iterations on the mean against 2364, every copy 4-16 %
+       * fewer; SN the same in 11 copies and -0.29 % in one; crack-tip failures 1.92
+       * against 1.83 per copy */
       .relax_max_iterations = 12,
   };
 }
