@@ -87,11 +87,16 @@ for st in sa:
 for k in a["results"].attrs:
     if k not in b["results"].attrs or a["results"].attrs[k] != b["results"].attrs[k]:
         bad.append("result " + k)
-d = [abs(b["results"].attrs[k] - a["results"].attrs[k]) for k in ("SN", "ST")]
-print("%.1e %.1e" % (d[0], d[1]) + ("" if not bad else "  DIFFERENT: " + ", ".join(bad[:5])))
+# SN and ST only where the run has them (a scene without its probes has neither)
+d = ["%.1e" % abs(b["results"].attrs[k] - a["results"].attrs[k])
+     for k in ("SN", "ST") if k in a["results"].attrs and k in b["results"].attrs]
+print((" ".join(d) or "-") + ("" if not bad else "  DIFFERENT: " + ", ".join(bad[:5])))
 PYEOF
 )
-    case "$diff" in *DIFFERENT*) res=different; fail=1 ;; *) res=identical ;; esac
+    # a comparison that did not finish (no output, a traceback on stderr) is a failure,
+    # not "identical"
+    case "$diff" in *DIFFERENT*) res=different; fail=1 ;; "") res=unchecked; fail=1 ;;
+      *) res=identical ;; esac
   fi
   printf '%4d %8.2f %8.2f  %-12s %-60s %s\n' "$k" "$at" "$lost" "$res" "$from" "$diff"
   rm -f "$out" "${out%.h5}.xdmf" "$out.resume" "$out.lock"
