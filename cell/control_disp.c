@@ -84,7 +84,7 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
    * over a sudden spread of the plastic zone): again, with the step sized for the target.
    * Not inside a landing's bracket, whose steps the bracket sets, and not at the minimum
    * step, which cannot be shortened (it is accepted: the run goes on, less accurate). */
-  const double dep = cell_model_trial_deqps(md);
+  const double dep = cell_model_trial_deqps(md, NULL);
   if (o->step_plastic > 0 && dep > o->plastic_reject * o->step_plastic && !dc->have_hi &&
       t->step > dc->hmin) {
     dc->h = fmax(plastic_sized(o, t->step, dep), dc->hmin);
@@ -171,6 +171,19 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
   const double dep = S->md->inc_deqps;
   if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
     dc->h = fmin(dc->h, plastic_sized(o, dc->dW_last, dep));
+  /* The same sizing on the mean over the flowing volume only (off by default).  The
+   * volume mean does not see a small plastic zone: at the start of compaction (N = 360)
+   * it lets the step grow to 4e-3 R while the zone (2-11 % of the volume) flows by 7e-3
+   * to 9e-3 per increment, 10-20 times its later rate, and the layer under those
+   * increments (the top contact at 75-85 degrees) ends compaction 5.8 % short of its
+   * step-converged plastic strain.  With 2e-3: 236 increments against 217, that band
+   * 3.4 % short, the whole layer 1.9 % against 2.7 % (README, "Where the strengths' step
+   * error comes from").  Not where damage is on: there the flowing zone can be a crack
+   * tip's few elements, whose steps step_dD sizes (one default life with it in every
+   * stage: probe-normal 2221 iterations against 1529, a single chaotic sample). */
+  const double dz = S->md->inc_deqps_zone;
+  if (o->step_plastic_zone > 0 && !S->md->damage_on && dz > 0 && dc->dW_last > 0)
+    dc->h = fmin(dc->h, dc->dW_last * fmax(o->step_plastic_zone / dz, o->min_suggestion));
   /* the material points' suggestion (a plastic strain or damage increment too large) */
   const double sf = S->md->step_factor;
   if (sf < 1) dc->h *= fmax(sf, o->min_suggestion);

@@ -251,9 +251,9 @@ int cell_model_update_holds(cell_model *md)
   return 0;
 }
 
-double cell_model_trial_deqps(const cell_model *md)
+double cell_model_trial_deqps(const cell_model *md, double *zone)
 {
-  double dep = 0;
+  double dep = 0, vflow = 0;
   for (int e = 0; e < md->m->nelem; e++) {
     /* a failed element is out of the assembly: its trial state is whatever it was when
      * it failed (a crack-tip failure leaves a failed trial there), not this increment's */
@@ -261,7 +261,9 @@ double cell_model_trial_deqps(const cell_model *md)
     double s = 0;
     for (int g = 0; g < 4; g++) s += md->gpt[4 * e + g].eqps - md->gp[4 * e + g].eqps;
     dep += 0.25 * md->evol[e] * s;
+    if (s > 0) vflow += md->evol[e];
   }
+  if (zone) *zone = vflow > 0 ? dep / vflow : 0;
   return md->vol0 > 0 ? dep / md->vol0 : 0;
 }
 
@@ -270,7 +272,7 @@ int cell_model_commit(cell_model *md, double dt)
   const cell_mesh *m = md->m;
   for (int d = 0; d < md->ndof; d++) md->du[d] = md->ut[d] - md->u[d];
   for (int p = 0; p < 2; p++) md->dW[p] = md->pl[p].W - md->W_c[p];
-  md->inc_deqps = cell_model_trial_deqps(md);
+  md->inc_deqps = cell_model_trial_deqps(md, &md->inc_deqps_zone);
   md->n_commit++;
   memcpy(md->u, md->ut, md->ndof * sizeof(double));
   memcpy(md->gp, md->gpt, md->ngp * sizeof(mat_state));

@@ -52,6 +52,8 @@ typedef struct cell_model {
                                the last committed increment: the step control's measure of
                                the plastic flow (control_disp.c reads it right after the
                                commit of a displacement-controlled increment only) */
+  double inc_deqps_zone;    /* ... its mean over the flowing volume (read as inc_deqps;
+                               neither needs the checkpoint: the step they size is) */
   double time;              /* pseudo-time */
   int damage_on;            /* decohesion switched on (layer damage active) */
 
@@ -134,8 +136,9 @@ void cell_model_destroy(cell_model **md);
 
 /* The volume mean of the equivalent plastic strain increment of the trial state over the
  * committed one (the points' mean, weighted by their element's reference volume / 4;
- * failed elements count with none). */
-double cell_model_trial_deqps(const cell_model *md);
+ * failed elements count with none); *zone (may be NULL) the same increment's mean over
+ * the flowing volume only (the elements whose points' increments sum to more than 0). */
+double cell_model_trial_deqps(const cell_model *md, double *zone);
 
 /* Accept the trial as the committed state (and fail elements whose points failed);
  * returns the number of elements that failed in this increment. */

@@ -94,7 +94,7 @@ enum {
   K_MODEL, K_G,
   K_INIT, K_LENGTH, K_SCOPE, K_DMAX, K_VISC,
   K_TOL_FORCE, K_TOL_DISP, K_MAX_IT, K_TARGET_IT, K_GROWTH, K_CUT, K_MIN_STEP, K_MAX_STEP,
-  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_DEQPS, K_STEP_DD,
+  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_PLASTIC_ZONE, K_STEP_DEQPS, K_STEP_DD,
   K_TOGGLES, K_RELEASE, K_KRYLOV_RTOL, K_BACKTRACKS, K_STALL, K_JUMPS, K_FALLBACKS, K_TIP_D,
   K_STAGES, K_FRAMES, K_CHECKPOINT,
   NKEY
@@ -291,6 +291,15 @@ static const scene_key keys[NKEY] = {
                              "averaged over the particle's volume, stays near this (0 = off); "
                              "the compaction force at RD 0.90, N = 360, is 0.03 % below its "
                              "step-converged value at 5e-4, 0.25 % with 0 (off)"},
+  [K_STEP_PLASTIC_ZONE] = {KD("solver", "step_plastic_zone"), .def = "0", GE(0),
+                           AT(step_plastic_zone),
+                           .doc = "... and the plastic strain increment averaged over the "
+                                  "flowing part of the particle near this, in stages without "
+                                  "damage (0 = off): smaller steps while the plastic zone is "
+                                  "small; compaction to RD "
+                                  "0.90, N = 360: 2e-3 takes 236 increments against 217 and "
+                                  "the layer's plastic strain 1.9 % below its step-converged "
+                                  "value against 2.7 %"},
   [K_STEP_DEQPS] = {KD("solver", "step_deqps"), .def = "0", GE(0), AT(step_deqps),
                     .doc = "shrink the next step when a point's plastic strain increment "
                            "exceeds this (0 = off; the largest point sits at a contact edge "

@@ -79,6 +79,7 @@ typedef struct {
   int linear_solver;      /* 0 auto, 1 umfpack, 2 cholmod, 3 ldlt */
   int krylov_maxit;       /* GMRES iterations on the last factorization before refactoring */
   double step_plastic;    /* step control: volume-mean plastic strain increment, 0 = off */
+  double step_plastic_zone; /* ... its mean over the flowing volume, 0 = off */
   double step_deqps;      /* step suggestion: plastic strain increment limit, 0 = off */
   double step_dD;         /* step suggestion: damage increment limit, 0 = off */
   int max_toggles;        /* contact state changes of a node per increment */

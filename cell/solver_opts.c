@@ -120,6 +120,7 @@ cell_step_opts cell_step_opts_default(const cell_scene *sc)
        * most 4 at a time */
       .min_suggestion = 0.25,
       .step_plastic = sc->step_plastic,
+      .step_plastic_zone = sc->step_plastic_zone,
       /* the next step is sized on the last increment's flow; where the flow rate jumps
        * (the onset of yield: the mean plastic increment went from nothing to 2.4 times
        * the target in one increment at N = 48) the increment is redone: beyond 2 x */

@@ -75,6 +75,8 @@ typedef struct {
                              suggestion and from the plastic sizing (step_plastic) */
   double step_plastic;    /* scene: the volume-mean plastic strain increment an increment
                              aims at (0 = off) */
+  double step_plastic_zone; /* scene: the same, averaged over the flowing volume only
+                             (0 = off) */
   double plastic_reject;  /* a trial with this many times step_plastic is redone shorter */
   double extrap_max;      /* the predictor extrapolates the last increment at most this far */
   int max_increments;     /* scene: per stage */

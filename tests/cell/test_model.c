@@ -647,6 +647,43 @@ static void test_block_flow_stress(void **state)
   free_block(m);
 }
 
+/* The step control's two measures of an increment's flow (cell_model_trial_deqps): the
+ * volume mean, and the mean over the flowing volume only.  On the 4 x 4 block (areas
+ * V_e, total V) with the points of three elements flowing by 1e-3, 2e-3 and 3e-3 (the
+ * last at two of its points only) and one failed element that flowed by 1 (out of
+ * both): volume mean (V_2 1 + V_5 2 + V_9 1.5) e-3 / V, flowing mean the same integral
+ * over V_2 + V_5 + V_9. */
+static void test_flow_means(void **state)
+{
+  (void)state;
+  cell_scene s;
+  cell_scene_defaults(&s);
+  s.radius = 1;
+  s.hoop_elements = 4;
+  cell_mesh *m = block_mesh(4, 4, 1.0);
+  cell_model *md;
+  assert_int_equal(cell_model_create(&s, m, &md), 0);
+  double zone = -1;
+  assert_true(cell_model_trial_deqps(md, &zone) == 0 && zone == 0); /* nothing flows */
+  for (int g = 0; g < 4; g++) {
+    md->gpt[4 * 2 + g].eqps = md->gp[4 * 2 + g].eqps + 1e-3;
+    md->gpt[4 * 5 + g].eqps = md->gp[4 * 5 + g].eqps + 2e-3;
+    md->gpt[4 * 9 + g].eqps = md->gp[4 * 9 + g].eqps + (g < 2 ? 3e-3 : 0);
+    md->gpt[4 * 11 + g].eqps = md->gp[4 * 11 + g].eqps + 1;
+  }
+  md->efailed[11] = 1;
+  const double *V = md->evol;
+  const double sum = V[2] * 1e-3 + V[5] * 2e-3 + V[9] * 1.5e-3;
+  const double vol = cell_model_trial_deqps(md, &zone);
+  assert_true(fabs(V[0] - 1.0 / 16) <= 0.02); /* the distorted grid's elements */
+  assert_true(fabs(vol - sum / md->vol0) <= 1e-15);
+  assert_true(fabs(zone - sum / (V[2] + V[5] + V[9])) <= 1e-15);
+  assert_true(zone > 2.5 * vol); /* the small zone flows much faster than the mean */
+  assert_true(cell_model_trial_deqps(md, NULL) == vol);
+  cell_model_destroy(&md);
+  free_block(m);
+}
+
 /* Set Dv at the four points of element e. */
 static void set_damage(cell_model *md, int e, double D)
 {
@@ -734,6 +771,7 @@ int main(void)
       cmocka_unit_test(test_patch_newton),
       cmocka_unit_test(test_contact_invariants),
       cmocka_unit_test(test_block_flow_stress),
+      cmocka_unit_test(test_flow_means),
       cmocka_unit_test(test_crack_tip_failure),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -488,6 +488,7 @@ static void test_every_key_settable(void **state)
   EXPECT_D(init_eps0[3], 0.001);
   EXPECT_I(linear_solver, 2);
   EXPECT_D(step_plastic, 0.001);
+  EXPECT_D(step_plastic_zone, 0.003);
   EXPECT_D(step_deqps, 0.05);
   EXPECT_D(step_dD, 0.1);
 }
