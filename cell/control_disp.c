@@ -175,10 +175,10 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * volume mean does not see a small plastic zone: at the start of compaction (N = 360)
    * it lets the step grow to 4e-3 R while the zone (2-11 % of the volume) flows by 7e-3
    * to 9e-3 per increment, 10-20 times its later rate, and the layer under those
-   * increments (the top contact at 75-85 degrees) ends compaction 5.8 % short of its
-   * step-converged plastic strain.  With 2e-3: 236 increments against 217, that band
-   * 3.4 % short, the whole layer 1.9 % against 2.7 % (README, "Where the strengths' step
-   * error comes from").  Not where damage is on: there the flowing zone can be a crack
+   * increments (the top contact at 75-85 degrees) ends compaction 5.4 % short of its
+   * step-converged plastic strain (its worst 6-degree band 5.8 %).  With 2e-3: 236
+   * increments against 217, that worst band 3.4 % short, the whole layer 1.9 % against
+   * 2.7 % (README, "Where the strengths' step error comes from").  Not where damage is on: there the flowing zone can be a crack
    * tip's few elements, whose steps step_dD sizes (one default life with it in every
    * stage: probe-normal 2221 iterations against 1529, a single chaotic sample). */
   const double dz = S->md->inc_deqps_zone;

@@ -296,10 +296,9 @@ static const scene_key keys[NKEY] = {
                            .doc = "... and the plastic strain increment averaged over the "
                                   "flowing part of the particle near this, in stages without "
                                   "damage (0 = off): smaller steps while the plastic zone is "
-                                  "small; compaction to RD "
-                                  "0.90, N = 360: 2e-3 takes 236 increments against 217 and "
-                                  "the layer's plastic strain 1.9 % below its step-converged "
-                                  "value against 2.7 %"},
+                                  "small; compaction to RD 0.90, N = 360: 2e-3 takes 236 "
+                                  "increments against 217 and the layer's plastic strain "
+                                  "1.9 % below its step-converged value against 2.7 %"},
   [K_STEP_DEQPS] = {KD("solver", "step_deqps"), .def = "0", GE(0), AT(step_deqps),
                     .doc = "shrink the next step when a point's plastic strain increment "
                            "exceeds this (0 = off; the largest point sits at a contact edge "
