@@ -178,9 +178,10 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * increments (the top contact at 75-85 degrees) ends compaction 5.4 % short of its
    * step-converged plastic strain (its worst 6-degree band 5.8 %).  With 2e-3: 236
    * increments against 217, that worst band 3.4 % short, the whole layer 1.9 % against
-   * 2.7 % (README, "Where the strengths' step error comes from").  Not where damage is on: there the flowing zone can be a crack
-   * tip's few elements, whose steps step_dD sizes (one default life with it in every
-   * stage: probe-normal 2221 iterations against 1529, a single chaotic sample). */
+   * 2.7 % (README, "Where the strengths' step error comes from").  Not where damage is
+   * on: there the flowing zone can be a crack tip's few elements, whose steps step_dD
+   * sizes (one default life with it in every stage: probe-normal 2221 iterations
+   * against 1529, a single sample). */
   const double dz = S->md->inc_deqps_zone;
   if (o->step_plastic_zone > 0 && !S->md->damage_on && dz > 0 && dc->dW_last > 0)
     dc->h = fmin(dc->h, dc->dW_last * fmax(o->step_plastic_zone / dz, o->min_suggestion));
