@@ -67,12 +67,12 @@ int cell_disp_trial(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   return cell_newton_solve(md, &c, S->no, &t->nr);
 }
 
-/* The step that, taken instead of `step` with the volume-mean plastic strain increment
- * dep, would have given step_plastic (the flow grows linearly with the step); shrunk by
- * at most min_suggestion at a time. */
-static double plastic_sized(const cell_step_opts *o, double step, double dep)
+/* The step that, taken instead of `step` with the mean plastic strain increment dep,
+ * would have given the target (the flow grows linearly with the step); shrunk by at most
+ * min_suggestion at a time. */
+static double plastic_sized(const cell_step_opts *o, double target, double step, double dep)
 {
-  return step * fmax(o->step_plastic / dep, o->min_suggestion);
+  return step * fmax(target / dep, o->min_suggestion);
 }
 
 cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
@@ -87,7 +87,7 @@ cell_verdict cell_disp_check(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   const double dep = cell_model_trial_deqps(md, NULL);
   if (o->step_plastic > 0 && dep > o->plastic_reject * o->step_plastic && !dc->have_hi &&
       t->step > dc->hmin) {
-    dc->h = fmax(plastic_sized(o, t->step, dep), dc->hmin);
+    dc->h = fmax(plastic_sized(o, o->step_plastic, t->step, dep), dc->hmin);
     cell_model_revert(md);
     S->count[CELL_COUNT_REJECT]++;
     cell_stepper_event(S, CELL_EVENT_REJECT, 0, t->step, t->nr.iterations, NULL);
@@ -170,7 +170,7 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * 218 / 243 at N = 120 / 360 / 1080). */
   const double dep = S->md->inc_deqps;
   if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
-    dc->h = fmin(dc->h, plastic_sized(o, dc->dW_last, dep));
+    dc->h = fmin(dc->h, plastic_sized(o, o->step_plastic, dc->dW_last, dep));
   /* The same sizing on the mean over the flowing volume only (off by default).  The
    * volume mean does not see a small plastic zone: at the start of compaction (N = 360)
    * it lets the step grow to 4e-3 R while the zone (2-11 % of the volume) flows by 7e-3
@@ -184,7 +184,7 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * against 1529, a single sample). */
   const double dz = S->md->inc_deqps_zone;
   if (o->step_plastic_zone > 0 && !S->md->damage_on && dz > 0 && dc->dW_last > 0)
-    dc->h = fmin(dc->h, dc->dW_last * fmax(o->step_plastic_zone / dz, o->min_suggestion));
+    dc->h = fmin(dc->h, plastic_sized(o, o->step_plastic_zone, dc->dW_last, dz));
   /* the material points' suggestion (a plastic strain or damage increment too large) */
   const double sf = S->md->step_factor;
   if (sf < 1) dc->h *= fmax(sf, o->min_suggestion);
