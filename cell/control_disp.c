@@ -162,12 +162,16 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * point is integrated over the increment, and every node that comes into contact
    * starts a transient the increment has to follow.  The compaction force at RD 0.90,
    * N = 360: 1.088413 with 5e-4 (218 increments), 1.088601 and 1.088694 with 2.5e-4 and
-   * 1.25e-4 (first order: 1.088787 extrapolated, the default 0.034 % below it); 1.086086
-   * with the iteration rule alone (48 increments, 0.25 % below; at N = 120 0.66 %).
-   * The mean over the volume, unlike the largest point (at a contact edge, 2.6 times
-   * larger at N = 360 than at 120), does not grow with the mesh: 0.249 per R of travel
-   * at N = 120 and 360 alike (RD 0.79-0.82), and the increments do not either (216 /
-   * 218 / 243 at N = 120 / 360 / 1080). */
+   * 1.25e-4 (first order: 1.088787 extrapolated); 1.086086 with the iteration rule alone
+   * (48 increments, 0.25 % below; at N = 120 0.66 %).  The default is 1.25e-4, not the
+   * 5e-4 that serves Fy (0.034 % below): the surface layer's plastic strain at the end of
+   * compaction, which the strengths inherit, is 2.7 % short at 5e-4, and the default
+   * scene's SN 1.0 % below its step-converged value (0.15 % at 1.25e-4, ten lives;
+   * README, "Where the strengths' step error comes from").  The mean over the volume,
+   * unlike the largest point (at a contact edge, 2.6 times larger at N = 360 than at
+   * 120), does not grow with the mesh: 0.249 per R of travel at N = 120 and 360 alike
+   * (RD 0.79-0.82), and the increments do not either (863 / 863 / 865 at N = 120 / 360
+   * / 1080; 216 / 218 / 243 at 5e-4). */
   const double dep = S->md->inc_deqps;
   if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
     dc->h = fmin(dc->h, plastic_sized(o, o->step_plastic, dc->dW_last, dep));

@@ -178,7 +178,7 @@ static const scene_key keys[NKEY] = {
                   .cap = CELL_MAX_LIST,
                   .doc = "RDs (or a/R) where the step control lands exactly, e.g. for "
                          "profiles"},
-  [K_COMP_STEP] = {KD("compaction", "step"), .def = "0.002", OPEN(0, 1), AT(compaction_step),
+  [K_COMP_STEP] = {KD("compaction", "step"), .def = "5e-4", OPEN(0, 1), AT(compaction_step),
                    .doc = "initial top-plane travel per increment, over R"},
 
   /* [unloading] */
@@ -286,11 +286,12 @@ static const scene_key keys[NKEY] = {
   [K_KRYLOV] = {KI("solver", "krylov"), .def = "30", GE(0), AT(krylov_maxit),
                 .doc = "GMRES iterations, preconditioned by the last factorization, before the "
                        "tangent is factorized anew (0: factorize at every Newton iteration)"},
-  [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "5e-4", GE(0), AT(step_plastic),
+  [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "1.25e-4", GE(0), AT(step_plastic),
                       .doc = "the next step is sized so that the plastic strain increment, "
                              "averaged over the particle's volume, stays near this (0 = off); "
-                             "the compaction force at RD 0.90, N = 360, is 0.03 % below its "
-                             "step-converged value at 5e-4, 0.25 % with 0 (off)"},
+                             "the default scene's SN is 0.15 % below its step-converged value "
+                             "at 1.25e-4 and 1.0 % at 5e-4, its compaction force at RD 0.90 "
+                             "0.01 % and 0.03 %"},
   [K_STEP_PLASTIC_ZONE] = {KD("solver", "step_plastic_zone"), .def = "0", GE(0),
                            AT(step_plastic_zone),
                            .doc = "... and the plastic strain increment averaged over the "

@@ -2155,7 +2155,7 @@ static void test_monitor_report(void **state)
   c.timeout = 30;
   cmd_run(&c);
   expect_status(&c, CELL_EXIT_OK);
-  int accepted = 0, ends = 0, others = 0;
+  int accepted = 0, ends = 0, others = 0, rejected = 0;
   const char *o = out_of(&c), *end_line = "";
   for (const char *l = o; *l;) {
     const char *e = strchr(l, '\n');
@@ -2167,6 +2167,7 @@ static void test_monitor_report(void **state)
     if (sscanf(line, "%31s %d %31s", stage, &inc, kind) != 3 || strcmp(stage, "compaction"))
       others++;
     else if (!strcmp(kind, "accept") || !strcmp(kind, "landed")) accepted++;
+    else if (!strcmp(kind, "reject")) rejected++;
     else if (!strcmp(kind, "end")) ends++, end_line = l;
     l += n + (e ? 1 : 0);
   }
@@ -2186,10 +2187,16 @@ static void test_monitor_report(void **state)
   cmd_run(&p);
   expect_status(&p, CELL_EXIT_OK);
   expect(&p, strstr(out_of(&p), "\"end\": \"target_rd\"") != NULL, "\"end\": \"target_rd\"");
-  expect(&p, strstr(out_of(&p), "\"counts\": {\"crack_jumps\": 0, \"crack_tips\": 0, "
-                                "\"to_arc\": 0, \"to_displacement\": 0, \"rejects\": 0}, "
-                                "\"crack_tip_shares\": 0,") != NULL,
-         "the stepper's counts, all 0, and no fracture energy removed at crack tips");
+  /* the one count a compaction takes: the increment over the onset of yield redone
+   * shorter (control_disp.c, plastic_reject), as often as the monitor said "reject" */
+  char counts[200];
+  snprintf(counts, sizeof counts,
+           "\"counts\": {\"crack_jumps\": 0, \"crack_tips\": 0, \"to_arc\": 0, "
+           "\"to_displacement\": 0, \"rejects\": %d}, \"crack_tip_shares\": 0,",
+           rejected);
+  expect(&p, rejected >= 1 && strstr(out_of(&p), counts) != NULL,
+         "the stepper's counts: no crack jumps, tips or switches, the monitor's %d rejects, "
+         "and no fracture energy removed at crack tips", rejected);
   finish(&p);
   cmd_free(&p);
 
