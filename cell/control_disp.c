@@ -166,7 +166,7 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * (48 increments, 0.25 % below; at N = 120 0.66 %).  The default is 1.25e-4, not the
    * 5e-4 that serves Fy (0.034 % below): the surface layer's plastic strain at the end of
    * compaction, which the strengths inherit, is 2.7 % short at 5e-4, and the default
-   * scene's SN 1.0 % below its step-converged value (0.15 % at 1.25e-4, ten lives;
+   * scene's SN 1.0 % below its step-converged value (0.25 % at 1.25e-4, 22 lives;
    * README, "Where the strengths' step error comes from").  The mean over the volume,
    * unlike the largest point (at a contact edge, 2.6 times larger at N = 360 than at
    * 120), does not grow with the mesh: 0.249 per R of travel at N = 120 and 360 alike

@@ -289,9 +289,9 @@ static const scene_key keys[NKEY] = {
   [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "1.25e-4", GE(0), AT(step_plastic),
                       .doc = "the next step is sized so that the plastic strain increment, "
                              "averaged over the particle's volume, stays near this (0 = off); "
-                             "the default scene's SN is 0.15 % below its step-converged value "
-                             "at 1.25e-4 and 1.0 % at 5e-4, its compaction force at RD 0.90 "
-                             "0.01 % and 0.03 %"},
+                             "the default scene's SN is 0.25 % below its step-converged value "
+                             "at 1.25e-4 and 1.0 % at 5e-4 (means of 22 and 23 lives), its "
+                             "compaction force at RD 0.90 0.01 % and 0.03 %"},
   [K_STEP_PLASTIC_ZONE] = {KD("solver", "step_plastic_zone"), .def = "0", GE(0),
                            AT(step_plastic_zone),
                            .doc = "... and the plastic strain increment averaged over the "
