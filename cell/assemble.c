@@ -286,6 +286,32 @@ static void scatter_tangent(cell_model *md)
     if (!cell_model_plane_live(md, p)) md->Ax[md->diag[md->ndof + p]] = one;
 }
 
+/* The start of every element's material path (solver.path), once per committed state:
+ * the committed displacements and those one increment before (u - du, for the parabola).
+ * An element whose start is inadmissible integrates by the radial return (path_ok 0). */
+static void path_starts(cell_model *md)
+{
+  const cell_elem_ctx ec0 = elem_ctx(md);
+  const int nel = md->m->nelem, par = md->sc->path_integration == 2;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (int e = 0; e < nel; e++) {
+    if (md->efailed[e]) continue;
+    const int *cn = md->m->conn + 4 * e;
+    double u0[8], um[8];
+    for (int I = 0; I < 4; I++)
+      for (int c = 0; c < 2; c++) {
+        const int d = 2 * cn[I] + c;
+        u0[2 * I + c] = md->u[d];
+        um[2 * I + c] = md->u[d] - md->du[d];
+      }
+    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    md->path_ok[e] = cell_element_path_start(&ec, md->eref + e, u0, par ? um : NULL,
+                                             md->gp + 4 * e, md->path_start + 4 * e) ==
+                     CELL_ELEM_OK;
+  }
+  md->path_stamp = md->n_commit;
+}
+
 /* The elements, each alone (its points' trial states and stresses are its own), on every
  * core: the residual pass (keeping what the tangent needs if keep) or the tangent pass.
  * The element and material work is about 85 % of an assembly (perf, default compaction).
@@ -293,6 +319,10 @@ static void scatter_tangent(cell_model *md)
  * other thread then takes more of the elements. */
 static void element_pass(cell_model *md, int tangent_pass, int keep, const unsigned char *only)
 {
+  /* the material path of solver.path (chord or parabola): the parabola where the control
+   * knows the last increment (path_r > 0, parabola only), else the chord */
+  const int path = md->path_start != NULL;
+  if (!tangent_pass && path && md->path_stamp != md->n_commit) path_starts(md);
   const cell_elem_ctx ec0 = elem_ctx(md);
   const int nel = md->m->nelem;
 #pragma omp parallel for schedule(dynamic, 16)
@@ -300,10 +330,15 @@ static void element_pass(cell_model *md, int tangent_pass, int keep, const unsig
     if (md->efailed[e] || (only && !only[e])) continue;
     double ue[8];
     elem_disp(md, e, ue);
-    const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
     if (tangent_pass) {
       cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, md->eK + 64 * e);
       continue;
+    }
+    if (path && md->path_ok[e]) {
+      ec.path = md->path_start + 4 * e;
+      ec.path_r = md->sc->path_integration == 2 ? md->path_r : 0; /* 0: the chord */
+      ec.path_chords = md->sc->path_chords;
     }
     memset(md->eupl + 9 * e, 0, 9 * sizeof(double));
     md->erc[e] = cell_element_residual(&ec, md->eref + e, ue, md->gp + 4 * e, md->gpt + 4 * e,

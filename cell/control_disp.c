@@ -60,6 +60,10 @@ int cell_disp_trial(cell_disp_ctl *dc, cell_stepper *S, cell_trial *t)
   dc->restarted = 0;
   /* extrapolate the last accepted increment to this step's size */
   double extrap = dc->dW_last > 0 ? t->step / dc->dW_last : 0;
+  /* the parabola of solver.path: through the last increment of this stage, within a
+   * factor 4 of this one's length (a landing's short steps start anew) */
+  const double r = t->step > 0 ? dc->dW_last / t->step : 0;
+  md->path_r = !md->damage_on && r >= 0.25 && r <= 4 ? r : 0;
   if (extrap > S->so->extrap_max) extrap = S->so->extrap_max;
   cell_constraint c = {.kind = CELL_CON_POSITION, .dt = t->step / S->R,
                        .W_target = {md->W_c[0], md->W_c[1]}, .extrap = extrap};
@@ -163,12 +167,12 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * starts a transient the increment has to follow.  The compaction force at RD 0.90,
    * N = 360: 1.088413 with 5e-4 (218 increments), 1.088601 and 1.088694 with 2.5e-4 and
    * 1.25e-4 (first order: 1.088787 extrapolated); 1.086086 with the iteration rule alone
-   * (48 increments, 0.25 % below; at N = 120 0.66 %).  The default is 1.25e-4, not the
-   * 5e-4 that serves Fy (0.034 % below): the surface layer's plastic strain at the end of
-   * compaction, which the strengths inherit, is 2.7 % short at 5e-4, and the default
-   * scene's SN 1.0 % below its step-converged value (0.25 % at 1.25e-4, 22 lives;
-   * README, "Where the strengths' step error comes from").  The mean over the volume,
-   * unlike the largest point (at a contact edge, 2.6 times larger at N = 360 than at
+   * (48 increments, 0.25 % below; at N = 120 0.66 %); these with the radial return.  The
+   * surface layer's plastic strain at the end of compaction, which the strengths inherit,
+   * is what needs the steps: with the radial return 3.8 % short at 5e-4 and about 1.1 % at
+   * 1.25e-4 (the default of session 26), with solver.path = parabola 0.4 % at 5e-4, the
+   * default again since session 27 (README, "The path of an increment").  The mean over
+   * the volume, unlike the largest point (at a contact edge, 2.6 times larger at N = 360 than at
    * 120), does not grow with the mesh: 0.249 per R of travel at N = 120 and 360 alike
    * (RD 0.79-0.82), and the increments do not either (863 / 863 / 865 at N = 120 / 360
    * / 1080; 216 / 218 / 243 at 5e-4). */

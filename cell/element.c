@@ -312,6 +312,9 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
   mat_flow fl[4];
   for (int g = 0; g < 4; g++) {
     double sf = 1;
+    const mat_step_path pa = {.start = ec->path ? ec->path + g : NULL, .r = ec->path_r,
+                              .sub = ec->path_chords};
+    in.path = ec->path ? &pa : NULL;
     mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g],
                                                 dt[g], &fl[g])
                          : mat_update(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g], dt[g], &sf);
@@ -376,6 +379,19 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
 
   elem_stress S;
   stresses(ec, &G, (const double(*)[4])t, &S, f, sig);
+  return CELL_ELEM_OK;
+}
+
+int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
+                            const double u0[8], const double um[8], const mat_state old[4],
+                            mat_path_start ps[4])
+{
+  elem_geo G0, Gm;
+  if (!ref->ok || geometry(ec, ref, u0, &G0)) return CELL_ELEM_CUT;
+  const int m = um && !geometry(ec, ref, um, &Gm);
+  for (int g = 0; g < 4; g++)
+    if (mat_path_start_init(&old[g], G0.Fb[g], m ? Gm.Fb[g] : NULL, &ps[g]))
+      return CELL_ELEM_CUT;
   return CELL_ELEM_OK;
 }
 

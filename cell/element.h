@@ -31,6 +31,13 @@ typedef struct {
                             element's plastic displacement after initiation [8] and its
                             derivatives with respect to the 8 dofs [0..7] (with tangent);
                             left untouched by elements without active damage */
+  /* The material path of the increment (solver.path, mat_step_path): its start at the
+   * element's four points (cell_element_path_start), the ratio r of the last increment's
+   * length to this one's (0: the chord) and the chords of the parabola; NULL: the radial
+   * return. */
+  const mat_path_start *path;
+  double path_r;
+  int path_chords;
 } cell_elem_ctx;
 
 /* Internal force and tangent of one element.
@@ -87,6 +94,13 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
 
 /* Pass 4: K[64] at the u of a residual pass that returned CELL_ELEM_OK and filled tan;
  * ec->upl, if set, receives its gradient [0..7] (added). */
+/* The start of the path of the element's points (mat_path_start_init) from its
+ * displacements u0 at the committed state old and um one increment before (NULL: the
+ * chord only).  Returns CELL_ELEM_OK, or CELL_ELEM_CUT if u0 is inadmissible. */
+int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
+                            const double u0[8], const double um[8], const mat_state old[4],
+                            mat_path_start ps[4]);
+
 void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
                           const cell_elem_tan *tan, double *K);
 

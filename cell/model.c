@@ -121,6 +121,11 @@ int cell_model_create(const cell_scene *sc, const cell_mesh *m, cell_model **out
   CW_CALLOC(md->route, ndof);
   CW_CALLOC(md->gp, md->ngp);
   CW_CALLOC(md->gpt, md->ngp);
+  md->path_stamp = -1;
+  if (sc->path_integration > 0) {
+    CW_CALLOC(md->path_start, md->ngp);
+    CW_CALLOC(md->path_ok, m->nelem);
+  }
   CW_CALLOC(md->sig, 4 * md->ngp);
   CW_CALLOC(md->sigt, 4 * md->ngp);
   CW_CALLOC(md->efailed, ne);
@@ -186,6 +191,8 @@ void cell_model_destroy(cell_model **pmd)
   free(md->route);
   free(md->gp);
   free(md->gpt);
+  free(md->path_start);
+  free(md->path_ok);
   free(md->sig);
   free(md->sigt);
   free(md->efailed);

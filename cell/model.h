@@ -82,6 +82,17 @@ typedef struct cell_model {
   double *lambda[2];        /* [n_arc] contact forces */
   double step_factor;       /* smallest material suggestion of the last assembly */
   double dt;                /* pseudo-time increment of the increment being solved */
+  mat_path_start *path_start; /* [ngp] the start of each point's path over the increment
+                               (solver.path != radial; NULL otherwise), prepared once per
+                               committed state: when path_stamp != n_commit */
+  unsigned char *path_ok;   /* [nelem] ... admissible (else that element's points return
+                               radially) */
+  int path_stamp;           /* n_commit of the prepared starts; -1 none */
+  double path_r;            /* the last committed increment's length over this one's, when
+                               its start u - du lies on the path of this one (the same
+                               displacement-controlled stage, no damage); 0 otherwise.  Set
+                               by the control before each trial: the material path of
+                               solver.path = parabola (element.c) */
 
   /* linear system */
   int *Ap, *Ai, nnz;

@@ -94,7 +94,8 @@ enum {
   K_MODEL, K_G,
   K_INIT, K_LENGTH, K_SCOPE, K_DMAX, K_VISC,
   K_TOL_FORCE, K_TOL_DISP, K_MAX_IT, K_TARGET_IT, K_GROWTH, K_CUT, K_MIN_STEP, K_MAX_STEP,
-  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_PLASTIC_ZONE, K_STEP_DEQPS, K_STEP_DD,
+  K_MAX_INC, K_LINEAR, K_KRYLOV, K_STEP_PLASTIC, K_STEP_PLASTIC_ZONE, K_PATH, K_PATH_CHORDS, K_STEP_DEQPS,
+  K_STEP_DD,
   K_TOGGLES, K_RELEASE, K_KRYLOV_RTOL, K_BACKTRACKS, K_STALL, K_JUMPS, K_FALLBACKS, K_TIP_D,
   K_STAGES, K_FRAMES, K_CHECKPOINT,
   NKEY
@@ -178,7 +179,7 @@ static const scene_key keys[NKEY] = {
                   .cap = CELL_MAX_LIST,
                   .doc = "RDs (or a/R) where the step control lands exactly, e.g. for "
                          "profiles"},
-  [K_COMP_STEP] = {KD("compaction", "step"), .def = "5e-4", OPEN(0, 1), AT(compaction_step),
+  [K_COMP_STEP] = {KD("compaction", "step"), .def = "0.002", OPEN(0, 1), AT(compaction_step),
                    .doc = "initial top-plane travel per increment, over R"},
 
   /* [unloading] */
@@ -286,12 +287,13 @@ static const scene_key keys[NKEY] = {
   [K_KRYLOV] = {KI("solver", "krylov"), .def = "30", GE(0), AT(krylov_maxit),
                 .doc = "GMRES iterations, preconditioned by the last factorization, before the "
                        "tangent is factorized anew (0: factorize at every Newton iteration)"},
-  [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "1.25e-4", GE(0), AT(step_plastic),
+  [K_STEP_PLASTIC] = {KD("solver", "step_plastic"), .def = "5e-4", GE(0), AT(step_plastic),
                       .doc = "the next step is sized so that the plastic strain increment, "
                              "averaged over the particle's volume, stays near this (0 = off); "
-                             "the default scene's SN is 0.25 % below its step-converged value "
-                             "at 1.25e-4 and 1.0 % at 5e-4 (means of 22 and 23 lives), its "
-                             "compaction force at RD 0.90 0.01 % and 0.03 %"},
+                             "with path = parabola, the surface layer's plastic strain at the "
+                             "end of the default compaction is 0.4 % short at 5e-4 (3.8 % "
+                             "with the radial return), the compaction force at RD 0.90 within "
+                             "0.01 %"},
   [K_STEP_PLASTIC_ZONE] = {KD("solver", "step_plastic_zone"), .def = "0", GE(0),
                            AT(step_plastic_zone),
                            .doc = "... and the plastic strain increment averaged over the "
@@ -300,6 +302,18 @@ static const scene_key keys[NKEY] = {
                                   "small; compaction to RD 0.90, N = 360: 2e-3 takes 236 "
                                   "increments against 217 and the layer's plastic strain "
                                   "1.9 % below its step-converged value against 2.7 %"},
+  [K_PATH] = {KE("solver", "path"), .def = "parabola", .nnames = 3,
+              .names = {"radial", "chord", "parabola"}, .values = {0, 1, 2},
+              AT(path_integration),
+              .doc = "the material points' path over an increment: radial (the return "
+                     "mapping at its end), chord (the flow integrated exactly along the "
+                     "straight path of the elastic trial strain), parabola (along the "
+                     "parabola through the last increment's start, in displacement-"
+                     "controlled stages without damage; elsewhere the chord)"},
+  [K_PATH_CHORDS] = {KI("solver", "path_chords"), .def = "4", .lo = 1, .hi = 16,
+                     AT(path_chords),
+                     .doc = "chords the parabola of path = parabola is cut into, each "
+                            "integrated exactly"},
   [K_STEP_DEQPS] = {KD("solver", "step_deqps"), .def = "0", GE(0), AT(step_deqps),
                     .doc = "shrink the next step when a point's plastic strain increment "
                            "exceeds this (0 = off; the largest point sits at a contact edge "

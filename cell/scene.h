@@ -80,6 +80,8 @@ typedef struct {
   int krylov_maxit;       /* GMRES iterations on the last factorization before refactoring */
   double step_plastic;    /* step control: volume-mean plastic strain increment, 0 = off */
   double step_plastic_zone; /* ... its mean over the flowing volume, 0 = off */
+  int path_integration;   /* material path over an increment: 0 radial, 1 chord, 2 parabola */
+  int path_chords;        /* chords of the parabola */
   double step_deqps;      /* step suggestion: plastic strain increment limit, 0 = off */
   double step_dD;         /* step suggestion: damage increment limit, 0 = off */
   int max_toggles;        /* contact state changes of a node per increment */

@@ -244,6 +244,7 @@ int cell_stepper_restore(cell_stepper *S, const cell_resume *rs)
   }
   CW_CALL(cell_model_load(md, &r->ck));
   memcpy(md->du, rs->du, (size_t)md->ndof * sizeof(double));
+  md->path_stamp = -1; /* the paths' start depends on du */
   md->dW[0] = rs->dW[0];
   md->dW[1] = rs->dW[1];
   md->inc_deqps = rs->inc_deqps;

@@ -210,6 +210,7 @@ static int run(cell_stepper *S, int resumed)
       continue;
     }
     cell_trial t;
+    S->md->path_r = 0; /* the chord, unless the displacement control knows the path */
     CW_CALL(S->ac.on ? cell_arc_trial(&S->ac, S, &t) : cell_disp_trial(&S->dc, S, &t));
     S->inc_iters += t.nr.iterations;
     S->total_iters += t.nr.iterations;

@@ -53,6 +53,35 @@ typedef struct {
                     * (1 - dmax) of its stress in that update, nothing afterwards */
 } mat_state;
 
+/* The deformation path of one step, for the path integration of mat_update.  Without it
+ * (mat_input.path NULL) the step is the radial return at F_{n+1} alone (SdN ch. 14), which
+ * is exact only when the elastic trial deviator keeps its direction over the step.  With
+ * it the trial elastic log strain is interpolated over the step, through F0 = F_n and
+ * F_{n+1} (a chord) or, with Fm, through F_{n-1}, F_n and F_{n+1} (a parabola in the
+ * step's pseudo-time, the previous step r times as long as this one), and the flow is
+ * integrated exactly along `sub` chords of that path (point.c, path_return).  All three
+ * gradients meet the committed Cp^{-1}: the path is that of the step, not of the history.
+ * What the path needs of F_n and F_{n-1} is fixed over the Newton iterations of an
+ * increment: mat_path_start_init prepares it once. */
+typedef struct {
+  double e0[4], em[4]; /* elastic trial log strains at F_n, F_{n-1} with the committed
+                          Cp^{-1}, each in the frame of its right stretch */
+  int has_m;           /* em is there (F_{n-1} was given) */
+} mat_path_start;
+
+typedef struct {
+  const mat_path_start *start;
+  double r;          /* (t_n - t_{n-1}) / (t_{n+1} - t_n); the parabola if r > 0 and
+                        start->has_m, else the chord */
+  int sub;           /* chords the parabola is cut into, 1-16 (the chord is one) */
+} mat_step_path;
+
+/* The start of a step's path from the committed state old at F0 = F_n and Fm = F_{n-1}
+ * (NULL: a chord only).  Returns 0, or 1 if a gradient is inadmissible with old's Cp^{-1}
+ * (the caller then integrates without a path). */
+int mat_path_start_init(const mat_state *old, const double F0[5], const double Fm[5],
+                        mat_path_start *ps);
+
 /* What the caller wants from one update. */
 typedef struct {
   int damage;      /* 1: damage initiation/evolution active (decohesion switched on) */
@@ -63,6 +92,7 @@ typedef struct {
    * when its plastic strain increment exceeds step_deqps, or its damage grows by more
    * than step_dD; 0 switches that suggestion off. */
   double step_deqps, step_dD;
+  const mat_step_path *path; /* the step's path, or NULL: the radial return at F */
 } mat_input;
 
 /* Outcome of an update (not an error: the stepping driver acts on it). */

@@ -168,6 +168,347 @@ static void plastic_state(const double F[5], double J2, const double eps[4],
   c[3] = be33 / (F[4] * F[4]);
 }
 
+/* ---- Path integration (mat_step_path) ----------------------------------------------
+ * In the normalized deviator s = dev(tau)/J the yield surface is the sphere |s| = R,
+ * R = sqrt(2/3) sigma_y (q/J = sigma_y), and perfect plasticity moves s by
+ *     ds = du - (du . n) n  on the sphere (n = s/R, du . n > 0),  ds = du inside,
+ * where u is the elastic trial deviator.  Along a straight du this has a closed form
+ * (Krieg & Krieg, J. Pressure Vessel Technol. 99 (1977) 510; in log strain by the same
+ * argument as SdN ch. 14): s stays in the plane of n0 and du, and the angle psi between
+ * du and n obeys psi' = -(|du|/R) sin psi, so tan(psi/2) = tan(theta/2) e^{-c/R}.  The
+ * radial return is its limit for a du along n0; off it, the radial return is first order
+ * in the step.  Measured (compaction N = 360, RD 0.90, 217 increments): the surface
+ * layer's plastic strain is 3.5 % short with the radial return, 2.3 % short exactly
+ * along the chord, and within 0.3 % along the parabola (README, "The path of a step"). */
+
+static double dotw(const double a[4], const double b[4])
+{
+  return a[0] * b[0] + a[1] * b[1] + 2 * a[2] * b[2] + a[3] * b[3];
+}
+
+/* chord_exact's elastic outcome: so = s + u = e, identity derivatives */
+static int chord_elastic(const double e[4], int deriv, double so[4], double *L, double P[4][4],
+                         double Q[4][4], double Ls[4], double Lu[4])
+{
+  memcpy(so, e, 4 * sizeof *e);
+  *L = 0;
+  if (deriv)
+    for (int i = 0; i < 4; i++) {
+      for (int j = 0; j < 4; j++) P[i][j] = Q[i][j] = i == j;
+      Ls[i] = Lu[i] = 0;
+    }
+  return 0;
+}
+
+/* One chord: from the stress s (|s| <= R) along the trial increment u.  Out: the stress
+ * so, L = int du . n over the plastic part (the plastic strain increment is
+ * sqrt(2/3) J L / (2G)), and P = dso/ds, Ls = dL/ds if deriv & 1, Q = dso/du, Lu = dL/du
+ * if deriv & 2.
+ * Returns 1 if the chord leaves the elastic ball.
+ * In terms of the exit point s^ = s + a^ u (|s^| = R, a^ the larger root, 0 if s is on
+ * the sphere and u points out), the plastic part ur = (1 - a^) u, a = ur . s^/R and
+ * c = |ur|, with w = c - a, p = c + a, k = e^{-c/R} and T = k^2 w/p = tan^2(psi_1/2):
+ *     so = A s^ + B ur,  A = cos phi - a sin(phi)/b,  B = R sin(phi)/b  (b = |ur x n0|),
+ *     cos phi = (a (1 - T) + 2 k w) / (c (1 + T)),
+ *     sin(phi)/b = (1 - k) (w (1 + k) + 2 a) / (p c (1 + T)),
+ *     L = c + R log1p(-w (1 - k)(1 + k) / (2c)),
+ * all smooth at b = 0 (a proportional step: A = k, B = R (1 - k)/c, L = c); 1 - k is
+ * formed by expm1, so small steps (c << R) keep their digits. */
+static int chord_exact(double R, const double s_in[4], const double u[4], int deriv,
+                       double so[4], double *L, double P[4][4], double Q[4][4], double Ls[4],
+                       double Lu[4])
+{
+  double s[4], e[4];
+  memcpy(s, s_in, sizeof s);
+  const double ss = dotw(s, s);
+  if (ss > R * R) /* a start off the sphere by rounding: back onto it */
+    for (int i = 0; i < 4; i++) s[i] *= R / sqrt(ss);
+  for (int i = 0; i < 4; i++) e[i] = s[i] + u[i];
+  /* |s + u|^2 - R^2, with a start outside the sphere by rounding counted as on it: a
+   * zero u (an assembly at the committed state) stays elastic */
+  const double su = dotw(s, u), uu = dotw(u, u), s2 = dotw(s, s);
+  const double out = 2 * su + uu + fmin(s2 - R * R, 0);
+  if (!(out > 0 && uu > 0)) {
+    return chord_elastic(e, deriv, so, L, P, Q, Ls, Lu);
+  }
+  double disc = su * su - uu * (s2 - R * R);
+  if (disc < 0) disc = 0;
+  double at = (-su + sqrt(disc)) / uu;
+  if (at < 0) at = 0;
+  double st[4], ur[4];
+  for (int i = 0; i < 4; i++) st[i] = s[i] + at * u[i], ur[i] = (1 - at) * u[i];
+  double a = dotw(ur, st) / R, c = sqrt(dotw(ur, ur));
+  if (!(c > 1e-300 * R)) { /* the exit at the very end (by rounding): elastic */
+    return chord_elastic(e, deriv, so, L, P, Q, Ls, Lu);
+  }
+  if (a > c) a = c;
+  if (a < 0) a = 0;
+  const double w = c - a, p = c + a, k = exp(-c / R), m1 = -expm1(-c / R);
+  const double T = k * k * w / p, D1 = c * (1 + T);
+  const double N1 = a * (1 - T) + 2 * k * w, Z = w * (1 + k) + 2 * a, N2 = m1 * Z / p;
+  const double cphi = N1 / D1, sphi = N2 / D1;
+  const double A = cphi - a * sphi, B = R * sphi;
+  const double Lam = -w * m1 * (1 + k) / (2 * c);
+  *L = c + R * log1p(Lam);
+  for (int i = 0; i < 4; i++) so[i] = A * st[i] + B * ur[i];
+  if (!deriv) return 1;
+
+  /* the scalars' partial derivatives by a and c */
+  const double kc = -k / R, m1c = k / R;
+  const double Ta = -2 * c * k * k / (p * p), Tc = -2 * k * k * w / (R * p) + 2 * a * k * k / (p * p);
+  const double D1a = c * Ta, D1c = 1 + T + c * Tc;
+  const double N1a = 1 - T - a * Ta - 2 * k, N1c = -a * Tc + 2 * kc * w + 2 * k;
+  const double Za = m1, Zc = 1 + k + w * kc;
+  const double N2a = (m1 * Za - N2) / p, N2c = (m1c * Z + m1 * Zc - N2) / p;
+  const double cpa = (N1a - cphi * D1a) / D1, cpc = (N1c - cphi * D1c) / D1;
+  const double spa = (N2a - sphi * D1a) / D1, spc = (N2c - sphi * D1c) / D1;
+  const double Aa = cpa - sphi - a * spa, Ac = cpc - a * spc, Ba = R * spa, Bc = R * spc;
+  const double Lama = m1 * (1 + k) / (2 * c);
+  const double Lamc = -((1 + k) * m1 + w * m1c * (1 + k) + w * m1 * kc) / (2 * c) - Lam / c;
+  const double La = R * Lama / (1 + Lam), Lc = 1 + R * Lamc / (1 + Lam);
+
+  /* the exit point's derivatives: |s + a^ u|^2 = R^2, so
+   * da^ = -(s^ . ds + a^ s^ . du) / (s^ . u) (0 when a^ is clipped at 0) */
+  double gs[4] = {0}, gu[4] = {0}; /* da^/ds, da^/du (row vectors) */
+  if (at > 0) {
+    const double stu = dotw(st, u);
+    for (int j = 0; j < 4; j++) {
+      const double wj = j == 2 ? 2 : 1;
+      gs[j] = -wj * st[j] / stu;
+      gu[j] = -at * wj * st[j] / stu;
+    }
+  }
+  /* For x = s (deriv & 1) and x = u (deriv & 2): d s^/dx = sg I + u (x) g and
+   * d ur/dx = rh I - u (x) g, with (sg, rh) = (1, 0) for s and (a^, 1 - a^) for u.  Then
+   *   da = (rh W s^ + sg W ur + (ur . u - s^ . u) g) / R,  dc = (rh W ur - (ur . u) g) / c,
+   *   dso/dx = (A sg + B rh) I + (A - B) u (x) g + s^ (x) dA + ur (x) dB,
+   * an identity plus three outer products (W: the weights of the 12 component). */
+  const double uru = dotw(ur, u), stu = dotw(st, u);
+  for (int x = 0; x < 2; x++) {
+    if (!(deriv & (1 << x))) continue;
+    const double *g = x == 0 ? gs : gu, sg = x == 0 ? 1 : at, rh = x == 0 ? 0 : 1 - at;
+    double da[4], dc[4];
+    for (int j = 0; j < 4; j++) {
+      const double wj = j == 2 ? 2 : 1;
+      da[j] = (wj * (rh * st[j] + sg * ur[j]) + (uru - stu) * g[j]) / R;
+      dc[j] = (wj * rh * ur[j] - uru * g[j]) / c;
+    }
+    double(*M)[4] = x == 0 ? P : Q;
+    double *Lx = x == 0 ? Ls : Lu;
+    const double dI = A * sg + B * rh, AB = A - B;
+    for (int j = 0; j < 4; j++) {
+      const double dA = Aa * da[j] + Ac * dc[j], dB = Ba * da[j] + Bc * dc[j];
+      for (int i2 = 0; i2 < 4; i2++)
+        M[i2][j] = (i2 == j) * dI + AB * u[i2] * g[j] + st[i2] * dA + ur[i2] * dB;
+      Lx[j] = La * da[j] + Lc * dc[j];
+    }
+  }
+  return 1;
+}
+
+/* The normalized trial deviator s(e) = 2G dev(e) e^{-tr e} of an elastic log strain e
+ * (e^{tr e} = J: the plastic flow is isochoric) and, if S != NULL, ds/de. */
+static void trial_deviator(double G, const double e[4], double s[4], double S[4][4])
+{
+  const double tr = e[0] + e[1] + e[3], x = exp(-tr);
+  for (int i = 0; i < 4; i++) s[i] = 2 * G * (e[i] - tr / 3 * ID[i]) * x;
+  if (S)
+    for (int i = 0; i < 4; i++)
+      for (int l = 0; l < 4; l++)
+        S[i][l] = 2 * G * x * ((i == l) - ID[i] * ID[l] / 3) - s[i] * ID[l];
+}
+
+/* The path of the step (mat_step_path): e(alpha) = cm em + c0 e0 + c1 e1 at alpha in
+ * [0, 1], the Lagrange parabola through alpha = -r, 0, 1 (or the chord). */
+static void path_coeffs(const mat_step_path *pa, double al, double c[3])
+{
+  if (!(pa->start->has_m && pa->r > 0)) {
+    c[0] = 0, c[1] = 1 - al, c[2] = al;
+    return;
+  }
+  const double r = pa->r;
+  c[0] = al * (al - 1) / (r * (r + 1));
+  c[1] = -(al + r) * (al - 1) / r;
+  c[2] = al * (al + r) / (1 + r);
+}
+
+#define PATH_MAX_SUB 16
+
+/* The polar rotation of the in-plane block of F (F = Rot U): Rot is proportional to
+ * F + cof F = [[a, -b], [b, a]], a = F11 + F22, b = F21 - F12, so cos th = a/n and
+ * sin th = b/n with n = |(a, b)|; d receives dth/dF. */
+static void polar_rot(const double F[5], double *c, double *s, double d[5])
+{
+  const double a = F[0] + F[3], b = F[2] - F[1], n2 = a * a + b * b, n = sqrt(n2);
+  *c = a / n, *s = b / n;
+  if (!d) return;
+  d[0] = d[3] = -b / n2;
+  d[1] = -a / n2;
+  d[2] = a / n2;
+  d[4] = 0;
+}
+
+/* Q t Q^T of a symmetric t[4] for the in-plane rotation Q = [[c, -s], [s, c]] (in place
+ * allowed; the transpose with -s) */
+static void rot_sym(double c, double s, const double t[4], double o[4])
+{
+  const double t0 = t[0], t1 = t[1], t2 = t[2];
+  o[0] = c * c * t0 - 2 * c * s * t2 + s * s * t1;
+  o[1] = s * s * t0 + 2 * c * s * t2 + c * c * t1;
+  o[2] = c * s * (t0 - t1) + (c * c - s * s) * t2;
+  o[3] = t[3];
+}
+
+/* d(Q X Q^T)/dth at Q X Q^T = X: W X - X W, W the unit spin */
+static void spin_sym(const double X[4], double o[4])
+{
+  o[0] = -2 * X[2];
+  o[1] = 2 * X[2];
+  o[2] = X[0] - X[1];
+  o[3] = 0;
+}
+
+/* The log strains of the path's start, rotated back by their polar rotations so that a
+ * superposed rotation changes nothing: the spatial components of strains at three times
+ * mix three frames (measured: the chord's plastic strain moved by 3e-5 relative per 1e-3
+ * rad of rotation superposed on the end alone) */
+static int start_strain(const mat_state *old, const double F[5], double e[4])
+{
+  double c, sn;
+  if (trial_strain(F, (F[0] - 1) + (F[3] - 1) + (F[0] - 1) * (F[3] - 1) - F[1] * F[2],
+                   old->cpinv, e, NULL))
+    return 1;
+  polar_rot(F, &c, &sn, NULL);
+  rot_sym(c, -sn, e, e);
+  return 0;
+}
+
+int mat_path_start_init(const mat_state *old, const double F0[5], const double Fm[5],
+                        mat_path_start *ps)
+{
+  memset(ps, 0, sizeof *ps);
+  if (start_strain(old, F0, ps->e0)) return 1;
+  if (Fm && !start_strain(old, Fm, ps->em)) ps->has_m = 1;
+  return 0;
+}
+
+/* Steps 4-5 along the path: e1 = eps (the trial at F_{n+1}) with A = d eps/dF, J, dJ.
+ * Returns -1 if the path is elastic all along (the caller's elastic branch then holds),
+ * else 0 with tb, dtb (if tangent), ns->eqps, ns->cpinv and the flow (not eta). */
+static int path_return(const mat_props *p, const mat_state *old, const mat_step_path *pa,
+                       const double F[5], double J2, double J, const double dJ[5],
+                       const double eps[4], double A[4][5], int tangent, mat_state *ns,
+                       double tb[4], double dtb[4][5], mat_flow *fl)
+{
+  const double K = p->E / (3 * (1 - 2 * p->nu)), G = p->E / (2 * (1 + p->nu));
+  const double R = sqrt(2.0 / 3) * p->sigma_y;
+  const mat_path_start *ps = pa->start;
+  const double *e0 = ps->e0, *em = ps->em;
+  /* the end's log strain in the frame of its right stretch, like the start's */
+  double rc, rs, dth[5], e1[4];
+  polar_rot(F, &rc, &rs, tangent ? dth : NULL);
+  rot_sym(rc, -rs, eps, e1);
+
+  /* the trial deviator at the ends of the chords; elastic all along if they all lie in
+   * the ball (each chord then does: the ball is convex) */
+  const int m = pa->sub < 1 ? 1 : pa->sub > PATH_MAX_SUB ? PATH_MAX_SUB : pa->sub;
+  double str[PATH_MAX_SUB + 1][4], pe[PATH_MAX_SUB + 1][4], c1[PATH_MAX_SUB + 1];
+  int outside = 0;
+  for (int j = 0; j <= m; j++) {
+    double c[3];
+    path_coeffs(pa, (double)j / m, c);
+    for (int i = 0; i < 4; i++) pe[j][i] = c[0] * em[i] + c[1] * e0[i] + c[2] * e1[i];
+    trial_deviator(G, pe[j], str[j], NULL);
+    c1[j] = c[2];
+    if (dotw(str[j], str[j]) > R * R) outside = 1;
+  }
+  if (!outside) return -1;
+
+  /* the chords; with the tangent, forward in e1 (the rotated end strain): ds_j/de1 =
+   * N_j = P_j N_{j-1} + Q_j (M_j - M_{j-1}), with M_j = d s_trial(alpha_j)/de1 =
+   * c1_j S(e(alpha_j)), S = ds/de = 2G e^{-tr} I_dev - s (x) 1 (trial_deviator), and
+   * N_0 = M_0 = 0; dL_j/de1 likewise.  The chain to F (A1) comes once, at the end. */
+  double s[4], N[4][4] = {{0}}, Mp[4][4] = {{0}}, sumL = 0, lsum[4] = {0};
+  int any = 0, nnz = 0; /* nnz: N is not zero yet */
+  memcpy(s, str[0], sizeof s);
+  for (int j = 1; j <= m; j++) {
+    double u[4], so[4], L, P[4][4], Q[4][4], Ls[4], Lu[4];
+    for (int i = 0; i < 4; i++) u[i] = str[j][i] - str[j - 1][i];
+    const int pl = chord_exact(R, s, u, tangent ? (nnz ? 3 : 2) : 0, so, &L, P, Q, Ls, Lu);
+    any |= pl;
+    sumL += L;
+    if (tangent) {
+      double Mj[4][4], dM[4][4];
+      const double x = 2 * G * c1[j] * exp(-(pe[j][0] + pe[j][1] + pe[j][3]));
+      for (int i = 0; i < 4; i++)
+        for (int l = 0; l < 4; l++) {
+          Mj[i][l] = x * ((i == l) - ID[i] * ID[l] / 3) - c1[j] * str[j][i] * ID[l];
+          dM[i][l] = Mj[i][l] - Mp[i][l];
+        }
+      if (pl) {
+        double Nn[4][4];
+        for (int l = 0; l < 4; l++) {
+          double t = 0;
+          for (int q = 0; q < 4; q++) t += Lu[q] * dM[q][l];
+          if (nnz)
+            for (int q = 0; q < 4; q++) t += Ls[q] * N[q][l];
+          lsum[l] += t;
+        }
+        for (int i = 0; i < 4; i++)
+          for (int l = 0; l < 4; l++) {
+            double t = 0;
+            for (int q = 0; q < 4; q++) t += Q[i][q] * dM[q][l];
+            if (nnz)
+              for (int q = 0; q < 4; q++) t += P[i][q] * N[q][l];
+            Nn[i][l] = t;
+          }
+        memcpy(N, Nn, sizeof N);
+      } else
+        for (int i = 0; i < 4; i++)
+          for (int l = 0; l < 4; l++) N[i][l] += dM[i][l];
+      nnz = 1;
+      memcpy(Mp, Mj, sizeof Mp);
+    }
+    memcpy(s, so, sizeof s);
+  }
+  if (!any) return -1; /* inside all along (from a start on the sphere, unloading) */
+
+  /* back to the spatial frame: X = Rot s Rot^T, dX = Rot ds Rot^T + spin(X) dth */
+  double X[4], Xs[4];
+  rot_sym(rc, rs, s, X);
+  spin_sym(X, Xs);
+  const double tr = eps[0] + eps[1] + eps[3];
+  double ee[4];
+  for (int i = 0; i < 4; i++) {
+    tb[i] = K * tr * ID[i] + J * X[i];
+    ee[i] = tr / 3 * ID[i] + J * X[i] / (2 * G);
+  }
+  const double kq = sqrt(2.0 / 3) / (2 * G);
+  const double d_eqps = kq * J * sumL;
+  ns->eqps = old->eqps + d_eqps;
+  plastic_state(F, J2, ee, ee, 1.0, ns->cpinv);
+  fl->deqps = d_eqps;
+  if (tangent) {
+    /* A1 = d e1/dF: the rotated A and the frame's turn; then ds/dF = N A1 */
+    double Es[4];
+    spin_sym(e1, Es);
+    for (int k = 0; k < 5; k++) {
+      double a[4] = {A[0][k], A[1][k], A[2][k], A[3][k]}, a1[4], d[4], dr[4], dl = 0;
+      rot_sym(rc, -rs, a, a1);
+      for (int l = 0; l < 4; l++) a1[l] -= Es[l] * dth[k];
+      for (int i = 0; i < 4; i++) d[i] = N[i][0] * a1[0] + N[i][1] * a1[1] + N[i][2] * a1[2] +
+                                         N[i][3] * a1[3];
+      for (int l = 0; l < 4; l++) dl += lsum[l] * a1[l];
+      rot_sym(rc, rs, d, dr);
+      const double dtr = A[0][k] + A[1][k] + A[3][k];
+      for (int i = 0; i < 4; i++)
+        dtb[i][k] = K * ID[i] * dtr + X[i] * dJ[k] + J * (dr[i] + Xs[i] * dth[k]);
+      fl->ddeqps[k] = kq * (sumL * dJ[k] + J * dl);
+    }
+  }
+  return 0;
+}
+
 /* Stage 6: damage of one step (SPEC 4; ABAQUS ductile initiation, energy-based exponential
  * evolution after Hillerborg).  In: d_eqps and eta of this step and, if dd != NULL, their
  * derivatives dd, deta with respect to F.  Out: omega, upl, D, Dv of ns; dDv = dDv/dF.
@@ -286,6 +627,18 @@ static mat_status effective_update(const mat_props *p, const mat_state *old, con
    * von Mises return of ch. 7 in log strain): dev tau = ratio dev tau_trial,
    * ratio = J sigma_y/q_trial, pressure unchanged, d eqps = (q_trial - J sigma_y)/(3G).
    * J is the same before and after the return: the plastic flow is isochoric. */
+  if (in->path && in->path->start && sy > 0) {
+    const int pr = path_return(p, old, in->path, F, J2, J, dJ, eps, tangent ? A : NULL,
+                               tangent, ns, tb, dtb, fl);
+    if (pr == 0) {
+      const double qb = J * sy;
+      ns->eta = fl->eta = K * tr / qb;
+      if (tangent)
+        for (int k = 0; k < 5; k++)
+          fl->deta[k] = (K * (A[0][k] + A[1][k] + A[3][k]) - ns->eta * sy * dJ[k]) / qb;
+      return MAT_OK;
+    }
+  }
   const int plastic = sy > 0 && q_tr > J * sy;
   const double ratio = plastic ? J * sy / q_tr : 1;
   const double d_eqps = plastic ? (q_tr - J * sy) / (3 * G) : 0;

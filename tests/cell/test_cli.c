@@ -2187,14 +2187,15 @@ static void test_monitor_report(void **state)
   cmd_run(&p);
   expect_status(&p, CELL_EXIT_OK);
   expect(&p, strstr(out_of(&p), "\"end\": \"target_rd\"") != NULL, "\"end\": \"target_rd\"");
-  /* the one count a compaction takes: the increment over the onset of yield redone
-   * shorter (control_disp.c, plastic_reject), as often as the monitor said "reject" */
+  /* the one count a compaction may take: the increment over the onset of yield redone
+   * shorter (control_disp.c, plastic_reject), as often as the monitor said "reject" (once
+   * with compaction.step 5e-4, never with 0.002) */
   char counts[200];
   snprintf(counts, sizeof counts,
            "\"counts\": {\"crack_jumps\": 0, \"crack_tips\": 0, \"to_arc\": 0, "
            "\"to_displacement\": 0, \"rejects\": %d}, \"crack_tip_shares\": 0,",
            rejected);
-  expect(&p, rejected >= 1 && strstr(out_of(&p), counts) != NULL,
+  expect(&p, strstr(out_of(&p), counts) != NULL,
          "the stepper's counts: no crack jumps, tips or switches, the monitor's %d rejects, "
          "and no fracture energy removed at crack tips", rejected);
   finish(&p);

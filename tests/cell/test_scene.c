@@ -252,7 +252,7 @@ static void test_defaults(void **state)
   EXPECT_D(contact_radius, 0);
   EXPECT_I(side_wall, 1);
   EXPECT_I(n_profiles_at, 0);
-  EXPECT_D(compaction_step, 5e-4);
+  EXPECT_D(compaction_step, 0.002);
   EXPECT_I(n_unload_at, 0);
   EXPECT_D(unloading_step, 0.0005);
   EXPECT_D(ejection_step, 0.0005);
@@ -282,7 +282,9 @@ static void test_defaults(void **state)
   EXPECT_I(max_increments, 5000);
   EXPECT_I(linear_solver, 0);
   EXPECT_I(krylov_maxit, 30);
-  EXPECT_D(step_plastic, 1.25e-4);
+  EXPECT_D(step_plastic, 5e-4);
+  EXPECT_I(path_integration, 2);
+  EXPECT_I(path_chords, 4);
   EXPECT_D(step_deqps, 0);
   EXPECT_D(step_dD, 0.05);
   EXPECT_I(max_toggles, 3);
@@ -489,6 +491,8 @@ static void test_every_key_settable(void **state)
   EXPECT_I(linear_solver, 2);
   EXPECT_D(step_plastic, 0.001);
   EXPECT_D(step_plastic_zone, 0.003);
+  EXPECT_I(path_integration, 1);
+  EXPECT_I(path_chords, 7);
   EXPECT_D(step_deqps, 0.05);
   EXPECT_D(step_dD, 0.1);
 }

@@ -475,8 +475,9 @@ static void test_monitor_account(void **state)
 }
 
 /* The step error of Fy at RD 0.85, N = 48, with the default control against a quarter of
- * its steps: measured -0.042 % (step_plastic 5e-4, the default until session 26: -0.176 %;
- * the iteration rule alone, step_plastic = 0: -2.3 %). */
+ * its steps: measured +0.003 % (step_plastic 5e-4 and solver.path = parabola, the default
+ * since session 27; 1.25e-4 with the radial return, session 26: -0.042 %; 5e-4 with it:
+ * -0.176 %; the iteration rule alone, step_plastic = 0: -2.3 %). */
 #define TOL_STEP 3e-3
 
 /* The plastic step control (control_disp.c, solver.step_plastic).  One compaction to
@@ -514,7 +515,7 @@ static void compact(int N, double f, double *Fy, int *incs, double *dep_max, int
 /* What the control is for: the compaction force step-converged, with increments that do
  * not grow with the mesh.  At N = 48 the default control against a quarter of its steps
  * (the reference), and the increments of N = 96 against those of N = 48.  Measured at
- * RD 0.85 (increments N = 48 / 96): this control 370 / 369 (93 / 93 at step_plastic 5e-4);
+ * RD 0.85 (increments N = 48 / 96): this control 94 / 93 (370 / 369 at step_plastic 1.25e-4);
  * the iteration rule alone (step_plastic = 0) 21 / 15; the largest point's rule
  * (step_deqps = 0.01) 60 / 111. */
 static void test_step_plastic(void **state)

@@ -1,0 +1,361 @@
+/* test_mat_path.c -- the path integration of mat_update (mat_step_path): the consistent
+ * tangent against finite differences, the radial return recovered on proportional paths,
+ * exactness of one chord on a straight trial path, and the order of convergence on a
+ * curved strain path (1 for the radial return and the chord, 2 for the parabola).
+ *
+ * Silent on success; a failure prints computed, expected and tolerance.  With
+ * CELLWORK_TEST_VERBOSE set, each test also prints its measured errors. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "mat.h"
+
+static void note(const char *fmt, ...)
+{
+  if (!getenv("CELLWORK_TEST_VERBOSE")) return;
+  va_list ap;
+  va_start(ap, fmt);
+  vfprintf(stderr, fmt, ap);
+  va_end(ap);
+}
+
+#define CHECK_CLOSE(c, e, scale, tol, what)                                              \
+  check_close_((c), (e), (scale), (tol), (what), __FILE__, __LINE__)
+static void check_close_(double c, double e, double scale, double tol, const char *what,
+                         const char *file, int line)
+{
+  const double err = fabs(c - e) / scale;
+  if (!(err <= tol)) {
+    print_error("%s:%d: %s: computed %.17g, expected %.17g, error %.3g (relative to %.3g) "
+                "> tolerance %.3g\n",
+                file, line, what, c, e, err, scale, tol);
+    _fail(file, line);
+  }
+}
+
+static mat_props props(void)
+{
+  mat_props p;
+  memset(&p, 0, sizeof p);
+  p.E = 173.0;
+  p.nu = 0.31;
+  p.sigma_y = 1.27;
+  p.n_init = 3;
+  p.init_eta[0] = -1.0 / 3, p.init_eta[1] = 0, p.init_eta[2] = 1.0 / 3;
+  p.init_eps0[0] = 10, p.init_eps0[1] = 0.1, p.init_eps0[2] = 0.01;
+  p.G = 0.0006;
+  p.dmax = 0.99;
+  return p;
+}
+
+/* A curved path: stretches with rotating principal axes and a volume change,
+ * F(t) = Q(w t) diag(e^{a t}, e^{b t}) Q(w t)^T, F33 = e^{c t}, then a fixed rotation. */
+static void curved_F(double t, double F[5])
+{
+  const double q = 1.9 * t, c = cos(q), s = sin(q), l1 = exp(0.031 * t), l2 = exp(-0.027 * t);
+  const double V[5] = {c * c * l1 + s * s * l2, c * s * (l1 - l2), c * s * (l1 - l2),
+                       s * s * l1 + c * c * l2, exp(-0.004 * t)};
+  const double r = 0.3, cr = cos(r), sr = sin(r);
+  F[0] = cr * V[0] - sr * V[2], F[1] = cr * V[1] - sr * V[3];
+  F[2] = sr * V[0] + cr * V[2], F[3] = sr * V[1] + cr * V[3];
+  F[4] = V[4];
+}
+
+/* A proportional path: fixed principal axes, log strains linear in t. */
+static void straight_F(double t, double F[5])
+{
+  const double q = 0.53, c = cos(q), s = sin(q), l1 = exp(0.031 * t), l2 = exp(-0.022 * t);
+  F[0] = c * c * l1 + s * s * l2, F[1] = F[2] = c * s * (l1 - l2);
+  F[3] = s * s * l1 + c * c * l2, F[4] = exp(0.005 * t);
+}
+
+typedef enum { RADIAL, CHORD, PARABOLA } scheme;
+
+/* Drive one point over t in [0, T] in n equal steps of the scheme; out: the state and
+ * the stress at the end. */
+static void drive(const mat_props *p, void (*path)(double, double[5]), double T, int n,
+                  scheme sc, int sub, mat_state *out, double tau[4])
+{
+  mat_state old, s;
+  mat_state_init(&old);
+  double Fm[5], F0[5], F[5], sf;
+  path(0, F0);
+  memcpy(Fm, F0, sizeof Fm);
+  for (int k = 1; k <= n; k++) {
+    path(T * k / n, F);
+    mat_path_start ps;
+    assert_int_equal(mat_path_start_init(&old, F0, sc == PARABOLA && k > 1 ? Fm : NULL, &ps), 0);
+    mat_step_path pa = {.start = &ps, .r = 1, .sub = sub};
+    const mat_input in = {.path = sc == RADIAL ? NULL : &pa};
+    assert_int_equal(mat_update(p, &old, F, &in, &s, tau, NULL, &sf), MAT_OK);
+    old = s;
+    memcpy(Fm, F0, sizeof Fm);
+    memcpy(F0, F, sizeof F0);
+  }
+  *out = old;
+}
+
+/* max |K - K_fd| / max |K|: central differences of steps h and h/2, extrapolated. */
+static double tangent_error(const mat_props *p, const mat_state *old, const double F[5],
+                            const mat_input *in, mat_state *res)
+{
+  double tau[4], K[4][5], sf, kmax = 0, emax = 0;
+  mat_state s;
+  assert_int_equal(mat_update(p, old, F, in, res, tau, K, &sf), MAT_OK);
+  mat_input in0 = *in;
+  in0.tangent = 0;
+  const double h = 2e-5;
+  for (int j = 0; j < 5; j++) {
+    double d[2][4];
+    for (int r = 0; r < 2; r++) {
+      double Fp[5], Fn[5], tp[4], tn[4];
+      memcpy(Fp, F, sizeof Fp);
+      memcpy(Fn, F, sizeof Fn);
+      Fp[j] += h / (1 + r), Fn[j] -= h / (1 + r);
+      assert_int_equal(mat_update(p, old, Fp, &in0, &s, tp, NULL, &sf), MAT_OK);
+      assert_int_equal(mat_update(p, old, Fn, &in0, &s, tn, NULL, &sf), MAT_OK);
+      for (int i = 0; i < 4; i++) d[r][i] = (tp[i] - tn[i]) / (2 * h / (1 + r));
+    }
+    for (int i = 0; i < 4; i++) {
+      const double fd = (4 * d[1][i] - d[0][i]) / 3;
+      emax = fmax(emax, fabs(K[i][j] - fd));
+      kmax = fmax(kmax, fabs(K[i][j]));
+    }
+  }
+  return emax / kmax;
+}
+
+/* The tangent of the path update, chord and parabola, 1 and 4 chords, from a plastic
+ * state (a start on the yield surface) and from the virgin state (the path leaves the
+ * elastic ball inside the step), with the step large enough to turn the flow. */
+static void test_tangent(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  double worst = 0;
+  const double t0s[2] = {0, 1.1};
+  for (int a = 0; a < 2; a++) {
+    /* the committed state at t0 (through 40 radial steps from the virgin state) */
+    mat_state old;
+    double tau[4], F0[5], Fm[5], F[5];
+    if (t0s[a] > 0) drive(&p, curved_F, t0s[a], 40, RADIAL, 1, &old, tau);
+    else mat_state_init(&old);
+    curved_F(t0s[a], F0);
+    curved_F(t0s[a] - 0.07, Fm);
+    const double hs[2] = {0.05, 0.4};
+    for (int b = 0; b < 2; b++) {
+      curved_F(t0s[a] + hs[b] * (a ? 1 : 8), F);
+      for (int c = 0; c < 4; c++) {
+        mat_path_start ps;
+        assert_int_equal(mat_path_start_init(&old, F0, c >= 2 ? Fm : NULL, &ps), 0);
+        mat_step_path pa = {.start = &ps, .r = 0.07 / hs[b], .sub = c % 2 ? 4 : 1};
+        const mat_input in = {.tangent = 1, .path = &pa};
+        mat_state s;
+        const double e = tangent_error(&p, &old, F, &in, &s);
+        assert_true(s.eqps > old.eqps); /* really plastic */
+        CHECK_CLOSE(e, 0, 1, 1e-6, "path tangent");
+        worst = fmax(worst, e);
+      }
+    }
+  }
+  note("path tangent: worst relative FD error %.3g\n", worst);
+}
+
+/* With damage evolving (element damage uses the flow's derivatives: mat_flow): the
+ * tangent of mat_update along the parabola. */
+static void test_tangent_damage(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  mat_state old;
+  double tau[4], F0[5], Fm[5], F[5];
+  drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);
+  old.omega = 1.3, old.upl = 1e-4, old.D = old.Dv = -expm1(-p.sigma_y * old.upl / p.G);
+  curved_F(1.1, F0);
+  curved_F(1.05, Fm);
+  curved_F(1.3, F);
+  mat_path_start ps;
+  assert_int_equal(mat_path_start_init(&old, F0, Fm, &ps), 0);
+  mat_step_path pa = {.start = &ps, .r = 0.25, .sub = 4};
+  const mat_input in = {.damage = 1, .length = 0.002, .dt = 0.1, .tangent = 1, .path = &pa};
+  mat_state s;
+  const double e = tangent_error(&p, &old, F, &in, &s);
+  assert_true(s.D > old.D && !s.failed);
+  CHECK_CLOSE(e, 0, 1, 1e-6, "path tangent with damage");
+  note("path tangent with damage: relative FD error %.3g\n", e);
+}
+
+/* On a proportional path the flow direction never turns: the radial return is exact,
+ * and so are the chord and the parabola (one step and 200 give the same answer). */
+static void test_proportional(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  mat_state sr, s;
+  double tr[4], t[4], worst = 0;
+  drive(&p, straight_F, 1.7, 1, RADIAL, 1, &sr, tr);
+  assert_true(sr.eqps > 0.02);
+  const scheme sc[2] = {CHORD, PARABOLA};
+  const int n[2] = {1, 200};
+  for (int a = 0; a < 2; a++)
+    for (int b = 0; b < 2; b++) {
+      drive(&p, straight_F, 1.7, n[b], sc[a], 4, &s, t);
+      for (int i = 0; i < 4; i++) {
+        CHECK_CLOSE(t[i], tr[i], p.sigma_y, 1e-10, "tau against the radial return");
+        CHECK_CLOSE(s.cpinv[i], sr.cpinv[i], 1, 1e-10, "Cp^{-1} against the radial return");
+        worst = fmax(worst, fabs(t[i] - tr[i]) / p.sigma_y);
+      }
+      CHECK_CLOSE(s.eqps, sr.eqps, sr.eqps, 1e-10, "eqps against the radial return");
+    }
+  note("proportional path: worst |tau - tau_radial| / sigma_y %.3g\n", worst);
+}
+
+/* A volume-preserving straight path of the trial deviator: one chord integrates it
+ * exactly, so 1 chord and 16 give the same step. */
+static void test_chord_exact(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  mat_state old;
+  double tau[4];
+  drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);
+  double F0[5], F[5];
+  curved_F(1.1, F0);
+  /* F = S F0 with S a simple shear (det S = 1): the log strain of the chord path moves
+   * at constant trace, so the trial deviator s(e) = 2G dev(e) e^{-tr e} moves along a
+   * straight line, which is not along the committed stress */
+  const double g = 0.02;
+  F[0] = F0[0] + g * F0[2], F[1] = F0[1] + g * F0[3], F[2] = F0[2], F[3] = F0[3], F[4] = F0[4];
+  double t1[4], t16[4], sf;
+  mat_state s1, s16;
+  mat_path_start ps;
+  assert_int_equal(mat_path_start_init(&old, F0, NULL, &ps), 0);
+  mat_step_path p1 = {.start = &ps, .sub = 1}, p16 = {.start = &ps, .sub = 16};
+  const mat_input i1 = {.path = &p1}, i16 = {.path = &p16};
+  assert_int_equal(mat_update(&p, &old, F, &i1, &s1, t1, NULL, &sf), MAT_OK);
+  assert_int_equal(mat_update(&p, &old, F, &i16, &s16, t16, NULL, &sf), MAT_OK);
+  assert_true(s1.eqps > old.eqps);
+  double worst = 0;
+  for (int i = 0; i < 4; i++) {
+    CHECK_CLOSE(t1[i], t16[i], p.sigma_y, 1e-8, "1 chord against 16");
+    worst = fmax(worst, fabs(t1[i] - t16[i]) / p.sigma_y);
+  }
+  CHECK_CLOSE(s1.eqps - old.eqps, s16.eqps - old.eqps, s16.eqps - old.eqps, 1e-7,
+              "eqps increment: 1 chord against 16");
+  note("straight chord: |tau_1 - tau_16| / sigma_y %.3g, eqps increment %.17g %.17g\n", worst,
+       s1.eqps - old.eqps, s16.eqps - old.eqps);
+}
+
+/* The order of convergence on the curved path, against 4000 steps of the parabola: the
+ * radial return converges with order 1, the parabola (4 chords) with order 2, measured on
+ * the plastic strain and the stress between 25 and 100 steps.  The chord is at least
+ * first order (on this smooth path it measures 1.9: its error is the path's curvature
+ * within the step, where the radial return's is the turn of the flow; in the cell,
+ * where contact and yield fronts kink the paths, it measured first order). */
+static void test_order(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  const double T = 2.0;
+  mat_state ref, s;
+  double tref[4], t[4];
+  drive(&p, curved_F, T, 4000, PARABOLA, 4, &ref, tref);
+  assert_true(ref.eqps > 0.05);
+  const int n[2] = {25, 100};
+  const char *name[3] = {"radial", "chord", "parabola"};
+  double err[3][2];
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 2; b++) {
+      drive(&p, curved_F, T, n[b], (scheme)a, 4, &s, t);
+      double e = fabs(s.eqps - ref.eqps) / ref.eqps;
+      for (int i = 0; i < 4; i++) e = fmax(e, fabs(t[i] - tref[i]) / p.sigma_y);
+      err[a][b] = e;
+    }
+  double order[3];
+  for (int a = 0; a < 3; a++) {
+    order[a] = log(err[a][0] / err[a][1]) / log(4.0);
+    note("%-8s error %.3g (25 steps) %.3g (100 steps): order %.2f\n", name[a], err[a][0],
+         err[a][1], order[a]);
+  }
+  CHECK_CLOSE(order[0], 1, 1, 0.3, "radial return: order 1");
+  assert_true(order[1] > 0.7);
+  assert_true(order[2] > 1.7);
+  assert_true(err[2][0] < 0.2 * err[0][0]);
+}
+
+/* Objectivity: a rigid rotation superposed on the end of the step (F -> Q F, F0 and Fm
+ * kept) gives Q tau Q^T and the same plastic strain and Cp^{-1}; so does one superposed
+ * on all three gradients.  The path is integrated in the frame of the right stretch. */
+static void rot_F(double th, const double F[5], double QF[5])
+{
+  const double c = cos(th), s = sin(th);
+  QF[0] = c * F[0] - s * F[2], QF[1] = c * F[1] - s * F[3];
+  QF[2] = s * F[0] + c * F[2], QF[3] = s * F[1] + c * F[3];
+  QF[4] = F[4];
+}
+
+static void rot_t(double th, const double t[4], double Qt[4])
+{
+  const double c = cos(th), s = sin(th);
+  Qt[0] = c * c * t[0] - 2 * c * s * t[2] + s * s * t[1];
+  Qt[1] = s * s * t[0] + 2 * c * s * t[2] + c * c * t[1];
+  Qt[2] = c * s * (t[0] - t[1]) + (c * c - s * s) * t[2];
+  Qt[3] = t[3];
+}
+
+static void test_objectivity(void **st)
+{
+  (void)st;
+  const mat_props p = props();
+  mat_state old, s, sq;
+  double tau[4], tq[4], te[4], sf, F0[5], Fm[5], F[5], QF[5], QF0[5], QFm[5], worst = 0;
+  drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);
+  curved_F(1.1, F0);
+  curved_F(1.05, Fm);
+  curved_F(1.2, F);
+  mat_path_start ps, pq0;
+  assert_int_equal(mat_path_start_init(&old, F0, Fm, &ps), 0);
+  mat_step_path pa = {.start = &ps, .r = 0.5, .sub = 4};
+  const mat_input in = {.path = &pa};
+  assert_int_equal(mat_update(&p, &old, F, &in, &s, tau, NULL, &sf), MAT_OK);
+  assert_true(s.eqps > old.eqps);
+  const double th[3] = {0.4, 2.3, -1.7};
+  for (int k = 0; k < 3; k++)
+    for (int all = 0; all < 2; all++) {
+      rot_F(th[k], F, QF);
+      rot_F(th[k], F0, QF0);
+      rot_F(th[k], Fm, QFm);
+      assert_int_equal(mat_path_start_init(&old, all ? QF0 : F0, all ? QFm : Fm, &pq0), 0);
+      mat_step_path pq = {.start = &pq0, .r = 0.5, .sub = 4};
+      const mat_input iq = {.path = &pq};
+      assert_int_equal(mat_update(&p, &old, QF, &iq, &sq, tq, NULL, &sf), MAT_OK);
+      rot_t(th[k], tau, te);
+      for (int i = 0; i < 4; i++) {
+        CHECK_CLOSE(tq[i], te[i], p.sigma_y, 1e-12, "tau(QF) = Q tau Q^T");
+        CHECK_CLOSE(sq.cpinv[i], s.cpinv[i], 1, 1e-12, "Cp^{-1}");
+        worst = fmax(worst, fabs(tq[i] - te[i]) / p.sigma_y);
+      }
+      CHECK_CLOSE(sq.eqps, s.eqps, s.eqps, 1e-13, "eqps");
+    }
+  note("path objectivity: worst |tau(QF) - Q tau Q^T| / sigma_y = %.3g\n", worst);
+}
+
+int main(void)
+{
+  const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_tangent),
+    cmocka_unit_test(test_tangent_damage),
+    cmocka_unit_test(test_objectivity),
+    cmocka_unit_test(test_proportional),
+    cmocka_unit_test(test_chord_exact),
+    cmocka_unit_test(test_order),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
