@@ -312,8 +312,11 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
   mat_flow fl[4];
   for (int g = 0; g < 4; g++) {
     double sf = 1;
+    /* the chord in one: its trial log strain is straight (the trial deviator nearly, through
+     * e^{-tr e}: second order in the step's volume change) */
+    const int parabola = ec->path && ec->path[g].has_m && ec->path_r > 0;
     const mat_step_path pa = {.start = ec->path ? ec->path + g : NULL, .r = ec->path_r,
-                              .sub = ec->path_chords};
+                              .sub = parabola ? ec->path_chords : 1};
     in.path = ec->path ? &pa : NULL;
     mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g],
                                                 dt[g], &fl[g])

@@ -73,7 +73,8 @@ typedef struct {
   const mat_path_start *start;
   double r;          /* (t_n - t_{n-1}) / (t_{n+1} - t_n); the parabola if r > 0 and
                         start->has_m, else the chord */
-  int sub;           /* chords the parabola is cut into, 1-16 (the chord is one) */
+  int sub;           /* chords the path is cut into, 1-16 (a chord path needs one but for
+                        tests: its trial deviator is straight at constant volume) */
 } mat_step_path;
 
 /* The start of a step's path from the committed state old at F0 = F_n and Fm = F_{n-1}

@@ -177,9 +177,10 @@ static void plastic_state(const double F[5], double J2, const double eps[4],
  * argument as SdN ch. 14): s stays in the plane of n0 and du, and the angle psi between
  * du and n obeys psi' = -(|du|/R) sin psi, so tan(psi/2) = tan(theta/2) e^{-c/R}.  The
  * radial return is its limit for a du along n0; off it, the radial return is first order
- * in the step.  Measured (compaction N = 360, RD 0.90, 217 increments): the surface
- * layer's plastic strain is 3.5 % short with the radial return, 2.3 % short exactly
- * along the chord, and within 0.3 % along the parabola (README, "The path of a step"). */
+ * in the step.  Measured (compaction N = 360, RD 0.90, 217 increments, against the
+ * parabola at an eighth of the steps): the surface layer's plastic strain is 3.8 % short
+ * with the radial return, 2.1 % exactly along the chord and 0.4 % along the parabola in
+ * four chords (README, "The path of an increment"). */
 
 static double dotw(const double a[4], const double b[4])
 {
