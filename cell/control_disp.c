@@ -172,10 +172,10 @@ void cell_disp_adapt(cell_disp_ctl *dc, const cell_stepper *S, int iters)
    * is what needs the steps: with the radial return 3.8 % short at 5e-4 and about 1.1 % at
    * 1.25e-4 (the default of session 26), with solver.path = parabola 0.4 % at 5e-4, the
    * default again since session 27 (README, "The path of an increment").  The mean over
-   * the volume, unlike the largest point (at a contact edge, 2.6 times larger at N = 360 than at
-   * 120), does not grow with the mesh: 0.249 per R of travel at N = 120 and 360 alike
-   * (RD 0.79-0.82), and the increments do not either (863 / 863 / 865 at N = 120 / 360
-   * / 1080; 216 / 218 / 243 at 5e-4). */
+   * the volume, unlike the largest point (at a contact edge, 2.6 times larger at N = 360
+   * than at 120), does not grow with the mesh: 0.249 per R of travel at N = 120 and 360
+   * alike (RD 0.79-0.82), and the increments do not either (863 / 863 / 865 at N = 120 /
+   * 360 / 1080 at 1.25e-4; 216 / 218 / 221 at 5e-4 with the parabola). */
   const double dep = S->md->inc_deqps;
   if (o->step_plastic > 0 && dep > 0 && dc->dW_last > 0)
     dc->h = fmin(dc->h, plastic_sized(o, o->step_plastic, dc->dW_last, dep));

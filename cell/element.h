@@ -92,8 +92,6 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
                           const mat_state old[4], mat_state trial[4], double f[8],
                           double sig[4][4], double *step_factor, cell_elem_tan *tan);
 
-/* Pass 4: K[64] at the u of a residual pass that returned CELL_ELEM_OK and filled tan;
- * ec->upl, if set, receives its gradient [0..7] (added). */
 /* The start of the path of the element's points (mat_path_start_init) from its
  * displacements u0 at the committed state old and um one increment before (NULL: the
  * chord only).  Returns CELL_ELEM_OK, or CELL_ELEM_CUT if u0 is inadmissible. */
@@ -101,6 +99,8 @@ int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
                             const double u0[8], const double um[8], const mat_state old[4],
                             mat_path_start ps[4]);
 
+/* Pass 4: K[64] at the u of a residual pass that returned CELL_ELEM_OK and filled tan;
+ * ec->upl, if set, receives its gradient [0..7] (added). */
 void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
                           const cell_elem_tan *tan, double *K);
 

@@ -256,7 +256,8 @@ static int chord_exact(double R, const double s_in[4], const double u[4], int de
 
   /* the scalars' partial derivatives by a and c */
   const double kc = -k / R, m1c = k / R;
-  const double Ta = -2 * c * k * k / (p * p), Tc = -2 * k * k * w / (R * p) + 2 * a * k * k / (p * p);
+  const double Ta = -2 * c * k * k / (p * p);
+  const double Tc = -2 * k * k * w / (R * p) + 2 * a * k * k / (p * p);
   const double D1a = c * Ta, D1c = 1 + T + c * Tc;
   const double N1a = 1 - T - a * Ta - 2 * k, N1c = -a * Tc + 2 * kc * w + 2 * k;
   const double Za = m1, Zc = 1 + k + w * kc;
