@@ -16,78 +16,10 @@
 #include <cmocka.h>
 
 #include "mat.h"
+#include "mat_test.h"
 #include "mat_driver.h"
 
-/* ---- helpers (as in test_mat_point.c) ------------------------------------------------- */
-
-static void note(const char *fmt, ...)
-{
-  if (!getenv("CELLWORK_TEST_VERBOSE")) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-}
-
-#define CHECK_CLOSE(c, e, scale, tol, what)                                              \
-  check_close_((c), (e), (scale), (tol), (what), __FILE__, __LINE__)
-static void check_close_(double c, double e, double scale, double tol, const char *what,
-                         const char *file, int line)
-{
-  const double err = fabs(c - e) / scale;
-  if (!(err <= tol)) {
-    print_error("%s:%d: %s: computed %.17g, expected %.17g, error %.3g (relative to %.3g) "
-                "> tolerance %.3g\n",
-                file, line, what, c, e, err, scale, tol);
-    _fail(file, line);
-  }
-}
-
-static mat_props props(void)
-{
-  mat_props p;
-  memset(&p, 0, sizeof p);
-  p.E = 173.0;
-  p.nu = 0.31;
-  p.sigma_y = 1.27;
-  p.n_init = 3; /* the SPEC default table */
-  p.init_eta[0] = -1.0 / 3, p.init_eta[1] = 0, p.init_eta[2] = 1.0 / 3;
-  p.init_eps0[0] = 10, p.init_eps0[1] = 0.1, p.init_eps0[2] = 0.01;
-  p.G = 0.0006;
-  p.dmax = 0.99;
-  return p;
-}
-
-/* max |K - K_fd| / max |K| over the 4x5 tangent.  K_fd: central differences of steps h
- * and h/2, Richardson-extrapolated (truncation O(h^4), rounding ~ 1e-16/h). */
-static double tangent_error(const mat_props *p, const mat_state *old, const double F[5],
-                            const mat_input *in)
-{
-  double tau[4], K[4][5], sf, kmax = 0, emax = 0;
-  mat_state s;
-  assert_int_equal(mat_update(p, old, F, in, &s, tau, K, &sf), MAT_OK);
-  mat_input in0 = *in;
-  in0.tangent = 0;
-  const double h = 2e-5;
-  for (int j = 0; j < 5; j++) {
-    double d[2][4];
-    for (int r = 0; r < 2; r++) {
-      double Fp[5], Fm[5], tp[4], tm[4];
-      memcpy(Fp, F, sizeof Fp);
-      memcpy(Fm, F, sizeof Fm);
-      Fp[j] += h / (1 + r), Fm[j] -= h / (1 + r);
-      assert_int_equal(mat_update(p, old, Fp, &in0, &s, tp, NULL, &sf), MAT_OK);
-      assert_int_equal(mat_update(p, old, Fm, &in0, &s, tm, NULL, &sf), MAT_OK);
-      for (int i = 0; i < 4; i++) d[r][i] = (tp[i] - tm[i]) / (2 * h / (1 + r));
-    }
-    for (int i = 0; i < 4; i++) {
-      const double fd = (4 * d[1][i] - d[0][i]) / 3;
-      emax = fmax(emax, fabs(K[i][j] - fd));
-      kmax = fmax(kmax, fabs(K[i][j]));
-    }
-  }
-  return emax / kmax;
-}
+/* ---- helpers (the shared ones: mat_test.h) -------------------------------------------- */
 
 static const double F_A[5] = {1.13, 0.27, -0.19, 0.91, 1.07};
 static const double F_PRE[5] = {1.07, -0.12, 0.21, 0.96, 1.02};
@@ -116,7 +48,7 @@ static void F_with_eta(const mat_props *p, double eta_target, double F[5])
 static void test_init_strain(void **st)
 {
   (void)st;
-  mat_props p = props();
+  mat_props p = mat_test_props(1.27);
   double d;
   CHECK_CLOSE(mat_init_strain(&p, -2.0, &d), 10, 1, 0, "eps0 below the table");
   CHECK_CLOSE(d, 0, 1, 0, "deps0 below the table");
@@ -138,7 +70,7 @@ static void test_init_strain(void **st)
 static void test_tangent_damage(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_props pv = p;
   pv.viscosity = 0.05;
   mat_state v, s;
@@ -231,7 +163,7 @@ static int energy_row(const mat_drive_row *r, void *ctx)
 /* Uniaxial tension to failure; returns W and the damage of the last step before failure. */
 static void energy_run(double mu, int steps, double *W, double *Dv_last)
 {
-  mat_props p = props();
+  mat_props p = mat_test_props(1.27);
   p.viscosity = mu;
   mat_drive_opts o;
   mat_drive_opts_default(&o);
@@ -248,7 +180,7 @@ static void energy_run(double mu, int steps, double *W, double *Dv_last)
 static void test_fracture_energy(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   double W, D;
   energy_run(0, 20000, &W, &D);
   CHECK_CLOSE(W, p.G * D, p.G, 1e-4, "W = G D_last (work up to failure)");
@@ -261,7 +193,7 @@ static void test_fracture_energy(void **st)
 static void test_fracture_energy_viscous(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   const double mu[4] = {0.01, 0.003, 0.001, 0.0003};
   double prev = INFINITY;
   for (int k = 0; k < 4; k++) {
@@ -298,7 +230,7 @@ static int mono_row(const mat_drive_row *r, void *ctx)
 static void test_damage_monotone_on_reversal(void **st)
 {
   (void)st;
-  mat_props p = props();
+  mat_props p = mat_test_props(1.27);
   p.G = 0.01; /* slow damage: the point survives the whole path */
   const double H[5] = {0.13, 0.47, -0.21, -0.08, 0.05};
   enum { N = 600 };
@@ -336,7 +268,7 @@ static int same_state(const mat_state *a, const mat_state *b)
 static void test_failed_point(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state old, s;
   mat_state_init(&old);
   const mat_input in = {.damage = 1, .length = 0.01, .dt = 0.01, .tangent = 1};
@@ -381,7 +313,7 @@ static void test_failed_point(void **st)
 static void test_damage_off(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state o = plastic_state(&p);
   o.omega = 1.2, o.upl = 2e-4, o.D = 0.41, o.Dv = 0.37;
   mat_state und = o, s, su;
@@ -400,7 +332,7 @@ static void test_damage_off(void **st)
 static void test_viscous_relaxation(void **st)
 {
   (void)st;
-  mat_props p = props();
+  mat_props p = mat_test_props(1.27);
   p.viscosity = 0.05;
   mat_state o = plastic_state(&p), s, su;
   o.omega = 1.4, o.upl = 1e-4, o.D = 0.3, o.Dv = 0.1;
@@ -425,7 +357,7 @@ static void test_viscous_relaxation(void **st)
 static void test_step_factor(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state v, s;
   mat_state_init(&v);
   const mat_input in = {.damage = 1, .length = 0.01, .dt = 0.01, .tangent = 0,

@@ -16,43 +16,15 @@
 #include <cmocka.h>
 
 #include "mat.h"
+#include "mat_test.h"
 
-static void note(const char *fmt, ...)
+/* Rotate in plane: F -> Q F. */
+static void rot_F(double th, const double F[5], double QF[5])
 {
-  if (!getenv("CELLWORK_TEST_VERBOSE")) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-}
-
-#define CHECK_CLOSE(c, e, scale, tol, what)                                              \
-  check_close_((c), (e), (scale), (tol), (what), __FILE__, __LINE__)
-static void check_close_(double c, double e, double scale, double tol, const char *what,
-                         const char *file, int line)
-{
-  const double err = fabs(c - e) / scale;
-  if (!(err <= tol)) {
-    print_error("%s:%d: %s: computed %.17g, expected %.17g, error %.3g (relative to %.3g) "
-                "> tolerance %.3g\n",
-                file, line, what, c, e, err, scale, tol);
-    _fail(file, line);
-  }
-}
-
-static mat_props props(void)
-{
-  mat_props p;
-  memset(&p, 0, sizeof p);
-  p.E = 173.0;
-  p.nu = 0.31;
-  p.sigma_y = 1.27;
-  p.n_init = 3;
-  p.init_eta[0] = -1.0 / 3, p.init_eta[1] = 0, p.init_eta[2] = 1.0 / 3;
-  p.init_eps0[0] = 10, p.init_eps0[1] = 0.1, p.init_eps0[2] = 0.01;
-  p.G = 0.0006;
-  p.dmax = 0.99;
-  return p;
+  const double c = cos(th), s = sin(th);
+  QF[0] = c * F[0] - s * F[2], QF[1] = c * F[1] - s * F[3];
+  QF[2] = s * F[0] + c * F[2], QF[3] = s * F[1] + c * F[3];
+  QF[4] = F[4];
 }
 
 /* A curved path: stretches with rotating principal axes and a volume change,
@@ -62,10 +34,7 @@ static void curved_F(double t, double F[5])
   const double q = 1.9 * t, c = cos(q), s = sin(q), l1 = exp(0.031 * t), l2 = exp(-0.027 * t);
   const double V[5] = {c * c * l1 + s * s * l2, c * s * (l1 - l2), c * s * (l1 - l2),
                        s * s * l1 + c * c * l2, exp(-0.004 * t)};
-  const double r = 0.3, cr = cos(r), sr = sin(r);
-  F[0] = cr * V[0] - sr * V[2], F[1] = cr * V[1] - sr * V[3];
-  F[2] = sr * V[0] + cr * V[2], F[3] = sr * V[1] + cr * V[3];
-  F[4] = V[4];
+  rot_F(0.3, V, F);
 }
 
 /* A proportional path: fixed principal axes, log strains linear in t. */
@@ -102,43 +71,13 @@ static void drive(const mat_props *p, void (*path)(double, double[5]), double T,
   *out = old;
 }
 
-/* max |K - K_fd| / max |K|: central differences of steps h and h/2, extrapolated. */
-static double tangent_error(const mat_props *p, const mat_state *old, const double F[5],
-                            const mat_input *in, mat_state *res)
-{
-  double tau[4], K[4][5], sf, kmax = 0, emax = 0;
-  mat_state s;
-  assert_int_equal(mat_update(p, old, F, in, res, tau, K, &sf), MAT_OK);
-  mat_input in0 = *in;
-  in0.tangent = 0;
-  const double h = 2e-5;
-  for (int j = 0; j < 5; j++) {
-    double d[2][4];
-    for (int r = 0; r < 2; r++) {
-      double Fp[5], Fn[5], tp[4], tn[4];
-      memcpy(Fp, F, sizeof Fp);
-      memcpy(Fn, F, sizeof Fn);
-      Fp[j] += h / (1 + r), Fn[j] -= h / (1 + r);
-      assert_int_equal(mat_update(p, old, Fp, &in0, &s, tp, NULL, &sf), MAT_OK);
-      assert_int_equal(mat_update(p, old, Fn, &in0, &s, tn, NULL, &sf), MAT_OK);
-      for (int i = 0; i < 4; i++) d[r][i] = (tp[i] - tn[i]) / (2 * h / (1 + r));
-    }
-    for (int i = 0; i < 4; i++) {
-      const double fd = (4 * d[1][i] - d[0][i]) / 3;
-      emax = fmax(emax, fabs(K[i][j] - fd));
-      kmax = fmax(kmax, fabs(K[i][j]));
-    }
-  }
-  return emax / kmax;
-}
-
 /* The tangent of the path update, chord and parabola, 1 and 4 chords, from a plastic
  * state (a start on the yield surface) and from the virgin state (the path leaves the
  * elastic ball inside the step), with the step large enough to turn the flow. */
 static void test_tangent(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   double worst = 0;
   const double t0s[2] = {0, 1.1};
   for (int a = 0; a < 2; a++) {
@@ -158,7 +97,9 @@ static void test_tangent(void **st)
         mat_step_path pa = {.start = &ps, .r = 0.07 / hs[b], .sub = c % 2 ? 4 : 1};
         const mat_input in = {.tangent = 1, .path = &pa};
         mat_state s;
-        const double e = tangent_error(&p, &old, F, &in, &s);
+        double tau1[4], sf;
+        assert_int_equal(mat_update(&p, &old, F, &in, &s, tau1, NULL, &sf), MAT_OK);
+        const double e = tangent_error(&p, &old, F, &in);
         assert_true(s.eqps > old.eqps); /* really plastic */
         CHECK_CLOSE(e, 0, 1, 1e-6, "path tangent");
         worst = fmax(worst, e);
@@ -173,7 +114,7 @@ static void test_tangent(void **st)
 static void test_tangent_damage(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state old;
   double tau[4], F0[5], Fm[5], F[5];
   drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);
@@ -186,7 +127,9 @@ static void test_tangent_damage(void **st)
   mat_step_path pa = {.start = &ps, .r = 0.25, .sub = 4};
   const mat_input in = {.damage = 1, .length = 0.002, .dt = 0.1, .tangent = 1, .path = &pa};
   mat_state s;
-  const double e = tangent_error(&p, &old, F, &in, &s);
+  double sf;
+  assert_int_equal(mat_update(&p, &old, F, &in, &s, tau, NULL, &sf), MAT_OK);
+  const double e = tangent_error(&p, &old, F, &in);
   assert_true(s.D > old.D && !s.failed);
   CHECK_CLOSE(e, 0, 1, 1e-6, "path tangent with damage");
   note("path tangent with damage: relative FD error %.3g\n", e);
@@ -197,7 +140,7 @@ static void test_tangent_damage(void **st)
 static void test_proportional(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state sr, s;
   double tr[4], t[4], worst = 0;
   drive(&p, straight_F, 1.7, 1, RADIAL, 1, &sr, tr);
@@ -222,7 +165,7 @@ static void test_proportional(void **st)
 static void test_chord_exact(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state old;
   double tau[4];
   drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);
@@ -262,7 +205,7 @@ static void test_chord_exact(void **st)
 static void test_order(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   const double T = 2.0;
   mat_state ref, s;
   double tref[4], t[4];
@@ -290,17 +233,7 @@ static void test_order(void **st)
   assert_true(err[2][0] < 0.2 * err[0][0]);
 }
 
-/* Objectivity: a rigid rotation superposed on the end of the step (F -> Q F, F0 and Fm
- * kept) gives Q tau Q^T and the same plastic strain and Cp^{-1}; so does one superposed
- * on all three gradients.  The path is integrated in the frame of the right stretch. */
-static void rot_F(double th, const double F[5], double QF[5])
-{
-  const double c = cos(th), s = sin(th);
-  QF[0] = c * F[0] - s * F[2], QF[1] = c * F[1] - s * F[3];
-  QF[2] = s * F[0] + c * F[2], QF[3] = s * F[1] + c * F[3];
-  QF[4] = F[4];
-}
-
+/* t -> Q t Q^T for the in-plane rotation Q of rot_F. */
 static void rot_t(double th, const double t[4], double Qt[4])
 {
   const double c = cos(th), s = sin(th);
@@ -310,10 +243,13 @@ static void rot_t(double th, const double t[4], double Qt[4])
   Qt[3] = t[3];
 }
 
+/* Objectivity: a rigid rotation superposed on the end of the step (F -> Q F, F0 and Fm
+ * kept) gives Q tau Q^T and the same plastic strain and Cp^{-1}; so does one superposed
+ * on all three gradients.  The path is integrated in the frame of the right stretch. */
 static void test_objectivity(void **st)
 {
   (void)st;
-  const mat_props p = props();
+  const mat_props p = mat_test_props(1.27);
   mat_state old, s, sq;
   double tau[4], tq[4], te[4], sf, F0[5], Fm[5], F[5], QF[5], QF0[5], QFm[5], worst = 0;
   drive(&p, curved_F, 1.1, 40, RADIAL, 1, &old, tau);

@@ -15,49 +15,10 @@
 #include <cmocka.h>
 
 #include "mat.h"
+#include "mat_test.h"
 #include "mat_driver.h"
 
-/* ---- helpers ----------------------------------------------------------------------- */
-
-static void note(const char *fmt, ...)
-{
-  if (!getenv("CELLWORK_TEST_VERBOSE")) return;
-  va_list ap;
-  va_start(ap, fmt);
-  vfprintf(stderr, fmt, ap);
-  va_end(ap);
-}
-
-/* |computed - expected| <= tol * scale, else print and fail */
-#define CHECK_CLOSE(c, e, scale, tol, what)                                              \
-  check_close_((c), (e), (scale), (tol), (what), __FILE__, __LINE__)
-static void check_close_(double c, double e, double scale, double tol, const char *what,
-                         const char *file, int line)
-{
-  const double err = fabs(c - e) / scale;
-  if (!(err <= tol)) {
-    print_error("%s:%d: %s: computed %.17g, expected %.17g, error %.3g (relative to %.3g) "
-                "> tolerance %.3g\n",
-                file, line, what, c, e, err, scale, tol);
-    _fail(file, line);
-  }
-}
-
-/* Properties with distinct digits; the damage part is the SPEC default table. */
-static mat_props props(double sigma_y)
-{
-  mat_props p;
-  memset(&p, 0, sizeof p);
-  p.E = 173.0;
-  p.nu = 0.31;
-  p.sigma_y = sigma_y;
-  p.n_init = 3;
-  p.init_eta[0] = -1.0 / 3, p.init_eta[1] = 0, p.init_eta[2] = 1.0 / 3;
-  p.init_eps0[0] = 10, p.init_eps0[1] = 0.1, p.init_eps0[2] = 0.01;
-  p.G = 0.0006;
-  p.dmax = 0.99;
-  return p;
-}
+/* ---- helpers (with the shared ones of mat_test.h) ---------------------------------- */
 
 static double lame_G(const mat_props *p) { return p->E / (2 * (1 + p->nu)); }
 static double lame_l(const mat_props *p) { return p->E * p->nu / ((1 + p->nu) * (1 - 2 * p->nu)); }
@@ -79,37 +40,6 @@ static void rot_t(double th, const double t[4], double Qt[4])
   Qt[1] = s * s * t[0] + 2 * c * s * t[2] + c * c * t[1];
   Qt[2] = c * s * (t[0] - t[1]) + (c * c - s * s) * t[2];
   Qt[3] = t[3];
-}
-
-/* max |K - K_fd| / max |K| over the 4x5 tangent.  K_fd: central differences of steps h
- * and h/2, Richardson-extrapolated (truncation O(h^4), rounding ~ 1e-16/h). */
-static double tangent_error(const mat_props *p, const mat_state *old, const double F[5],
-                            const mat_input *in)
-{
-  double tau[4], K[4][5], sf, kmax = 0, emax = 0;
-  mat_state s;
-  assert_int_equal(mat_update(p, old, F, in, &s, tau, K, &sf), MAT_OK);
-  mat_input in0 = *in;
-  in0.tangent = 0;
-  const double h = 2e-5;
-  for (int j = 0; j < 5; j++) {
-    double d[2][4];
-    for (int r = 0; r < 2; r++) {
-      double Fp[5], Fm[5], tp[4], tm[4];
-      memcpy(Fp, F, sizeof Fp);
-      memcpy(Fm, F, sizeof Fm);
-      Fp[j] += h / (1 + r), Fm[j] -= h / (1 + r);
-      assert_int_equal(mat_update(p, old, Fp, &in0, &s, tp, NULL, &sf), MAT_OK);
-      assert_int_equal(mat_update(p, old, Fm, &in0, &s, tm, NULL, &sf), MAT_OK);
-      for (int i = 0; i < 4; i++) d[r][i] = (tp[i] - tm[i]) / (2 * h / (1 + r));
-    }
-    for (int i = 0; i < 4; i++) {
-      const double fd = (4 * d[1][i] - d[0][i]) / 3;
-      emax = fmax(emax, fabs(K[i][j] - fd));
-      kmax = fmax(kmax, fabs(K[i][j]));
-    }
-  }
-  return emax / kmax;
 }
 
 /* High-entropy deformation gradients (five distinct entries). */
@@ -148,7 +78,7 @@ static int save(const mat_drive_row *r, void *ctx)
 static void test_small_strain_limit(void **st)
 {
   (void)st;
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   const double H[5] = {0.83, -0.41, 0.57, -0.29, 0.66}, d = 1e-7;
   const double F[5] = {1 + d * H[0], d * H[1], d * H[2], 1 + d * H[3], 1 + d * H[4]};
   mat_state v, s;
@@ -182,7 +112,7 @@ static void test_small_strain_limit(void **st)
 static void test_hencky_uniaxial_closed_form(void **st)
 {
   (void)st;
-  const mat_props p = props(0);
+  const mat_props p = mat_test_props(0);
   const double l = 1.8, lt = pow(l, -p.nu), t1 = 0.37, t2 = -1.21;
   const double D[5] = {l, 0, 0, lt, lt};
   double F[5], tau[4], sf;
@@ -216,7 +146,7 @@ static void test_hencky_uniaxial_closed_form(void **st)
 static void test_tangent_elastic(void **st)
 {
   (void)st;
-  const mat_props pe = props(0), pp = props(1.27);
+  const mat_props pe = mat_test_props(0), pp = mat_test_props(1.27);
   mat_state v;
   mat_state_init(&v);
   const mat_state pl = plastic_state(&pp);
@@ -249,7 +179,7 @@ static void test_tangent_elastic(void **st)
 static void test_tangent_plastic(void **st)
 {
   (void)st;
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   mat_state v;
   mat_state_init(&v);
   const mat_state pl = plastic_state(&p);
@@ -277,7 +207,7 @@ static void test_tangent_plastic(void **st)
 static void test_objectivity(void **st)
 {
   (void)st;
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   mat_state old = plastic_state(&p);
   old.omega = 1.3, old.upl = 1e-4, old.D = old.Dv = -expm1(-p.sigma_y * old.upl / p.G);
   const mat_input in = {.damage = 1, .length = 0.002, .dt = 0.1, .tangent = 1};
@@ -319,7 +249,7 @@ static void path_F(double t, double F[5])
 static void test_step_size_independence(void **st)
 {
   (void)st;
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   const int ns[2] = {1, 1000};
   double tau[2][4], eqps[2], cp[2][4];
   for (int r = 0; r < 2; r++) {
@@ -385,7 +315,7 @@ static int check_row(const mat_drive_row *r, void *ctx)
 
 static void run_path(mat_path path, double to, int steps, path_ctx *c)
 {
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   mat_drive_opts o;
   mat_drive_opts_default(&o);
   o.path = path, o.to = to, o.steps = steps;
@@ -432,7 +362,7 @@ static void test_ps_compression(void **st)
 static void test_cut(void **st)
 {
   (void)st;
-  const mat_props p = props(1.27);
+  const mat_props p = mat_test_props(1.27);
   mat_state v, s;
   mat_state_init(&v);
   double tau[4], K[4][5], sf;
