@@ -21,7 +21,11 @@
 # included the wrong way (bc/ or material/ reaching into cell/) fails to build.
 
 CC      ?= gcc
-OPT     ?= -O2
+# -O3, not -O2 (session 28): the same results to the bit (every golden, the default life's
+# summary) and compaction to RD 0.90 at N = 360 5.5 % faster (one thread, three runs each
+# in turn: 16.56-16.68 s against 17.39-17.75 s), the path's 4x4 algebra (material/point.c)
+# vectorized; at -O2 before the path integration it did not pay (README, session 25)
+OPT     ?= -O3
 SAN     ?=
 BUILD   ?= build
 PYTHON  ?= /usr/bin/python3

@@ -49,9 +49,21 @@
 #include <math.h>
 #include <string.h>
 
-static const double GP = 0.57735026918962576451; /* 1/sqrt(3) */
+#define GP_VALUE 0.57735026918962576451 /* 1/sqrt(3) */
+static const double GP = GP_VALUE;
 static const double XI[4] = {-1, 1, 1, -1};
 static const double ETA[4] = {-1, -1, 1, 1};
+
+/* N_I at the Gauss points, NG[g][I]: shape()'s values, formed by the same operations
+ * (XI[I] XI[g] GP is +-GP exactly), as constants -- kinematics() needs them at every
+ * point of every assembly (1 % of the default life's samples went to shape() there) */
+#define NQ(a, b) (0.25 * (1 a GP_VALUE) * (1 b GP_VALUE))
+static const double NG[4][4] = {
+    {NQ(+, +), NQ(-, +), NQ(-, -), NQ(+, -)},
+    {NQ(-, +), NQ(+, +), NQ(+, -), NQ(-, -)},
+    {NQ(-, -), NQ(+, -), NQ(+, +), NQ(-, +)},
+    {NQ(+, -), NQ(-, -), NQ(-, +), NQ(+, +)}};
+#undef NQ
 
 /* Shape functions and their parent derivatives at (xi, eta). */
 static void shape(double xi, double eta, double N[4], double dNxi[4], double dNeta[4])
@@ -114,8 +126,7 @@ typedef struct {
 static void kinematics(cw_kind kind, const cell_elem_ref *r, int g, const double u[8], kin *k)
 {
   const int axi = kind == CW_AXISYMMETRIC;
-  double N[4], dNxi[4], dNeta[4];
-  shape(XI[g] * GP, ETA[g] * GP, N, dNxi, dNeta);
+  const double *N = NG[g];
   const double rR = r->rR[g];
   double H[4] = {0, 0, 0, 0}; /* displacement gradient, in-plane */
   double ur = 0;

@@ -309,15 +309,13 @@ static int chord_exact(double R, const double s_in[4], const double u[4], int de
 }
 
 /* The normalized trial deviator s(e) = 2G dev(e) e^{-tr e} of an elastic log strain e
- * (e^{tr e} = J: the plastic flow is isochoric) and, if S != NULL, ds/de. */
-static void trial_deviator(double G, const double e[4], double s[4], double S[4][4])
+ * (e^{tr e} = J: the plastic flow is isochoric), and e^{-tr e} into *xo (path_return's
+ * ds/de = 2G e^{-tr} I_dev - s (x) 1 needs it). */
+static void trial_deviator(double G, const double e[4], double s[4], double *xo)
 {
   const double tr = e[0] + e[1] + e[3], x = exp(-tr);
+  *xo = x;
   for (int i = 0; i < 4; i++) s[i] = 2 * G * (e[i] - tr / 3 * ID[i]) * x;
-  if (S)
-    for (int i = 0; i < 4; i++)
-      for (int l = 0; l < 4; l++)
-        S[i][l] = 2 * G * x * ((i == l) - ID[i] * ID[l] / 3) - s[i] * ID[l];
 }
 
 /* The path of the step (mat_step_path): e(alpha) = cm em + c0 e0 + c1 e1 at alpha in
@@ -414,13 +412,14 @@ static int path_return(const mat_props *p, const mat_state *old, const mat_step_
   /* the trial deviator at the ends of the chords; elastic all along if they all lie in
    * the ball (each chord then does: the ball is convex) */
   const int m = pa->sub < 1 ? 1 : pa->sub > PATH_MAX_SUB ? PATH_MAX_SUB : pa->sub;
-  double str[PATH_MAX_SUB + 1][4], pe[PATH_MAX_SUB + 1][4], c1[PATH_MAX_SUB + 1];
+  double str[PATH_MAX_SUB + 1][4], c1[PATH_MAX_SUB + 1];
+  double xj[PATH_MAX_SUB + 1]; /* e^{-tr e} at the chords' ends */
   int outside = 0;
   for (int j = 0; j <= m; j++) {
-    double c[3];
+    double c[3], pe[4];
     path_coeffs(pa, (double)j / m, c);
-    for (int i = 0; i < 4; i++) pe[j][i] = c[0] * em[i] + c[1] * e0[i] + c[2] * e1[i];
-    trial_deviator(G, pe[j], str[j], NULL);
+    for (int i = 0; i < 4; i++) pe[i] = c[0] * em[i] + c[1] * e0[i] + c[2] * e1[i];
+    trial_deviator(G, pe, str[j], xj + j);
     c1[j] = c[2];
     if (dotw(str[j], str[j]) > R * R) outside = 1;
   }
@@ -441,7 +440,7 @@ static int path_return(const mat_props *p, const mat_state *old, const mat_step_
     sumL += L;
     if (tangent) {
       double Mj[4][4], dM[4][4];
-      const double x = 2 * G * c1[j] * exp(-(pe[j][0] + pe[j][1] + pe[j][3]));
+      const double x = 2 * G * c1[j] * xj[j];
       for (int i = 0; i < 4; i++)
         for (int l = 0; l < 4; l++) {
           Mj[i][l] = x * ((i == l) - ID[i] * ID[l] / 3) - c1[j] * str[j][i] * ID[l];
