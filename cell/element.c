@@ -391,7 +391,7 @@ int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
   if (!ref->ok || geometry(ec, ref, u0, &G0)) return CELL_ELEM_CUT;
   const int m = um && !geometry(ec, ref, um, &Gm);
   for (int g = 0; g < 4; g++)
-    if (mat_path_start_init(&old[g], G0.Fb[g], m ? Gm.Fb[g] : NULL, &ps[g]))
+    if (mat_path_start_init(ec->mat, &old[g], G0.Fb[g], m ? Gm.Fb[g] : NULL, &ps[g]))
       return CELL_ELEM_CUT;
   return CELL_ELEM_OK;
 }

@@ -66,6 +66,8 @@ typedef struct {
 typedef struct {
   double e0[4], em[4]; /* elastic trial log strains at F_n, F_{n-1} with the committed
                           Cp^{-1}, each in the frame of its right stretch */
+  double s0[4];        /* the normalized trial deviator at F_n, the path's first point */
+  int out0;            /* s0 lies outside the yield sphere (by rounding, at most) */
   int has_m;           /* em is there (F_{n-1} was given) */
 } mat_path_start;
 
@@ -77,11 +79,11 @@ typedef struct {
                         tests: its trial deviator is straight at constant volume) */
 } mat_step_path;
 
-/* The start of a step's path from the committed state old at F0 = F_n and Fm = F_{n-1}
- * (NULL: a chord only).  Returns 0, or 1 if a gradient is inadmissible with old's Cp^{-1}
- * (the caller then integrates without a path). */
-int mat_path_start_init(const mat_state *old, const double F0[5], const double Fm[5],
-                        mat_path_start *ps);
+/* The start of a step's path from the committed state old of a point of material p at
+ * F0 = F_n and Fm = F_{n-1} (NULL: a chord only).  Returns 0, or 1 if a gradient is
+ * inadmissible with old's Cp^{-1} (the caller then integrates without a path). */
+int mat_path_start_init(const mat_props *p, const mat_state *old, const double F0[5],
+                        const double Fm[5], mat_path_start *ps);
 
 /* What the caller wants from one update. */
 typedef struct {

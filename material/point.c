@@ -383,12 +383,18 @@ static int start_strain(const mat_state *old, const double F[5], double e[4])
   return 0;
 }
 
-int mat_path_start_init(const mat_state *old, const double F0[5], const double Fm[5],
-                        mat_path_start *ps)
+int mat_path_start_init(const mat_props *p, const mat_state *old, const double F0[5],
+                        const double Fm[5], mat_path_start *ps)
 {
   memset(ps, 0, sizeof *ps);
   if (start_strain(old, F0, ps->e0)) return 1;
   if (Fm && !start_strain(old, Fm, ps->em)) ps->has_m = 1;
+  /* the path's first point, the same at every iterate: path_return's e(0) is e0 to the
+   * bit (its coefficients at alpha = 0 are 0, 1 and 0) */
+  const double G = p->E / (2 * (1 + p->nu)), R = sqrt(2.0 / 3) * p->sigma_y;
+  double x0;
+  trial_deviator(G, ps->e0, ps->s0, &x0);
+  ps->out0 = dotw(ps->s0, ps->s0) > R * R;
   return 0;
 }
 
@@ -414,8 +420,10 @@ static int path_return(const mat_props *p, const mat_state *old, const mat_step_
   const int m = pa->sub < 1 ? 1 : pa->sub > PATH_MAX_SUB ? PATH_MAX_SUB : pa->sub;
   double str[PATH_MAX_SUB + 1][4], c1[PATH_MAX_SUB + 1];
   double xj[PATH_MAX_SUB + 1]; /* e^{-tr e} at the chords' ends */
-  int outside = 0;
-  for (int j = 0; j <= m; j++) {
+  int outside = ps->out0;
+  memcpy(str[0], ps->s0, sizeof str[0]);
+  xj[0] = c1[0] = 0; /* not used: the chain rule starts at the first chord's end */
+  for (int j = 1; j <= m; j++) {
     double c[3], pe[4];
     path_coeffs(pa, (double)j / m, c);
     for (int i = 0; i < 4; i++) pe[i] = c[0] * em[i] + c[1] * e0[i] + c[2] * e1[i];

@@ -60,7 +60,7 @@ static void drive(const mat_props *p, void (*path)(double, double[5]), double T,
   for (int k = 1; k <= n; k++) {
     path(T * k / n, F);
     mat_path_start ps;
-    assert_int_equal(mat_path_start_init(&old, F0, sc == PARABOLA && k > 1 ? Fm : NULL, &ps), 0);
+    assert_int_equal(mat_path_start_init(p, &old, F0, sc == PARABOLA && k > 1 ? Fm : NULL, &ps), 0);
     mat_step_path pa = {.start = &ps, .r = 1, .sub = sub};
     const mat_input in = {.path = sc == RADIAL ? NULL : &pa};
     assert_int_equal(mat_update(p, &old, F, &in, &s, tau, NULL, &sf), MAT_OK);
@@ -93,7 +93,7 @@ static void test_tangent(void **st)
       curved_F(t0s[a] + hs[b] * (a ? 1 : 8), F);
       for (int c = 0; c < 4; c++) {
         mat_path_start ps;
-        assert_int_equal(mat_path_start_init(&old, F0, c >= 2 ? Fm : NULL, &ps), 0);
+        assert_int_equal(mat_path_start_init(&p, &old, F0, c >= 2 ? Fm : NULL, &ps), 0);
         mat_step_path pa = {.start = &ps, .r = 0.07 / hs[b], .sub = c % 2 ? 4 : 1};
         const mat_input in = {.tangent = 1, .path = &pa};
         mat_state s;
@@ -123,7 +123,7 @@ static void test_tangent_damage(void **st)
   curved_F(1.05, Fm);
   curved_F(1.3, F);
   mat_path_start ps;
-  assert_int_equal(mat_path_start_init(&old, F0, Fm, &ps), 0);
+  assert_int_equal(mat_path_start_init(&p, &old, F0, Fm, &ps), 0);
   mat_step_path pa = {.start = &ps, .r = 0.25, .sub = 4};
   const mat_input in = {.damage = 1, .length = 0.002, .dt = 0.1, .tangent = 1, .path = &pa};
   mat_state s;
@@ -179,7 +179,7 @@ static void test_chord_exact(void **st)
   double t1[4], t16[4], sf;
   mat_state s1, s16;
   mat_path_start ps;
-  assert_int_equal(mat_path_start_init(&old, F0, NULL, &ps), 0);
+  assert_int_equal(mat_path_start_init(&p, &old, F0, NULL, &ps), 0);
   mat_step_path p1 = {.start = &ps, .sub = 1}, p16 = {.start = &ps, .sub = 16};
   const mat_input i1 = {.path = &p1}, i16 = {.path = &p16};
   assert_int_equal(mat_update(&p, &old, F, &i1, &s1, t1, NULL, &sf), MAT_OK);
@@ -257,7 +257,7 @@ static void test_objectivity(void **st)
   curved_F(1.05, Fm);
   curved_F(1.2, F);
   mat_path_start ps, pq0;
-  assert_int_equal(mat_path_start_init(&old, F0, Fm, &ps), 0);
+  assert_int_equal(mat_path_start_init(&p, &old, F0, Fm, &ps), 0);
   mat_step_path pa = {.start = &ps, .r = 0.5, .sub = 4};
   const mat_input in = {.path = &pa};
   assert_int_equal(mat_update(&p, &old, F, &in, &s, tau, NULL, &sf), MAT_OK);
@@ -268,7 +268,7 @@ static void test_objectivity(void **st)
       rot_F(th[k], F, QF);
       rot_F(th[k], F0, QF0);
       rot_F(th[k], Fm, QFm);
-      assert_int_equal(mat_path_start_init(&old, all ? QF0 : F0, all ? QFm : Fm, &pq0), 0);
+      assert_int_equal(mat_path_start_init(&p, &old, all ? QF0 : F0, all ? QFm : Fm, &pq0), 0);
       mat_step_path pq = {.start = &pq0, .r = 0.5, .sub = 4};
       const mat_input iq = {.path = &pq};
       assert_int_equal(mat_update(&p, &old, QF, &iq, &sq, tq, NULL, &sf), MAT_OK);
