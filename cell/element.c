@@ -315,9 +315,10 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
     const mat_step_path pa = {.start = ec->path ? ec->path + g : NULL, .r = ec->path_r,
                               .sub = parabola ? ec->path_chords : 1};
     in.path = ec->path ? &pa : NULL;
-    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], G->Fb[g], &in, &trial[g], t[g],
-                                                dt[g], &fl[g])
-                         : mat_update(ec->mat, &old[g], G->Fb[g], &in, &trial[g], t[g], dt[g], &sf);
+    const double *Fb = G->Fb[g];
+    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], Fb, &in, &trial[g], t[g], dt[g],
+                                                &fl[g])
+                         : mat_update(ec->mat, &old[g], Fb, &in, &trial[g], t[g], dt[g], &sf);
     if (ms != MAT_OK) return CELL_ELEM_CUT;
     if (sf < *step_factor) *step_factor = sf;
   }
@@ -409,7 +410,8 @@ void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, dou
   /* Pass 4: the tangent, point by point (see "Evaluation" above). */
   for (int g = 0; g < 4; g++) {
     const cell_elem_kin *kg = &G->k[g];
-    const double w = kg->dV, ag = G->alpha[g], *alg = G->al[g], *Fsg = G->Fs[g], *Pg = S->P[g];
+    const double w = kg->dV, ag = G->alpha[g], *alg = G->al[g], *Fsg = G->Fs[g];
+    const double *Pg = S->P[g];
     double Ag[5][5];
     piola_tangent(tan->dt[g], Pg, S->Fbi[g], Ag);
 
@@ -437,7 +439,8 @@ void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, dou
       Y[p] = w * (ag * AF + Pg[p]);
       Z[p] = w * (ag * FA + Pg[p]);
     }
-    const double c = w * (FsAFs + S->PFs[g] / ag) + (fbar ? cM * G->wv[g] * (d * d) / (ag * ag) : 0);
+    const double c =
+        w * (FsAFs + S->PFs[g] / ag) + (fbar ? cM * G->wv[g] * (d * d) / (ag * ag) : 0);
 
     /* R_b = Ae : G_b + alpha_b Y, by component so that the pair loop runs along b;
      * s_b = G_b : Z + c alpha_b */
