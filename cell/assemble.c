@@ -328,13 +328,13 @@ static void element_pass(cell_model *md, int tangent_pass, int keep, const unsig
 #pragma omp parallel for schedule(dynamic, 16)
   for (int e = 0; e < nel; e++) {
     if (md->efailed[e] || (only && !only[e])) continue;
-    cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
-    if (tangent_pass) {
-      cell_element_tangent(&ec, md->etan + e, md->eK + 64 * e);
-      continue;
-    }
     double ue[8];
     elem_disp(md, e, ue);
+    cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
+    if (tangent_pass) {
+      cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, md->eK + 64 * e);
+      continue;
+    }
     if (path && md->path_ok[e]) {
       ec.path = md->path_start + 4 * e;
       ec.path_r = md->sc->path_integration == 2 ? md->path_r : 0; /* 0: the chord */
@@ -535,11 +535,12 @@ static void patch_system(cell_model *md, int n, double *K, double *b)
   const cell_elem_ctx ec0 = elem_ctx(md);
   for (int e = 0; e < m->nelem; e++) {
     if (!md->patch.elem[e]) continue;
-    double Ke[64];
+    double ue[8], Ke[64];
     int dofs[8];
+    elem_disp(md, e, ue);
     elem_dofs(md, e, dofs);
     const cell_elem_ctx ec = elem_ctx_at(md, &ec0, e);
-    cell_element_tangent(&ec, md->etan + e, Ke);
+    cell_element_tangent(&ec, md->eref + e, ue, md->etan + e, Ke);
     for (int i = 0; i < 8; i++) {
       const int r = eq[dofs[i]];
       if (r < 0) continue;

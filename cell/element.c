@@ -112,12 +112,18 @@ int cell_element_reference(cw_kind kind, const double X[8], cell_elem_ref *r)
   return rc;
 }
 
-/* Kinematics at point g (cell_elem_kin, element.h).  G_a is kept by its nonzeros (see
- * "Evaluation" above); dof a = 2 I + i is direction i of node I.  The parts that depend on
- * the reference coordinates only are the element's reference data (total Lagrangian:
- * formed once). */
-static void kinematics(cw_kind kind, const cell_elem_ref *r, int g, const double u[8],
-                       cell_elem_kin *k)
+/* Kinematics at point g.  G_a is kept by its nonzeros (see "Evaluation" above); dof
+ * a = 2 I + i is direction i of node I.  The parts that depend on the reference
+ * coordinates only are the element's reference data (total Lagrangian: formed once). */
+typedef struct {
+  double F[5], Fi[5];         /* F and F^-1 */
+  double J;                   /* det F */
+  double dV;                  /* reference volume factor without the quadrature weight */
+  double gx[4], gy[4], g3[4]; /* G_a: grad_X N_I, and N_I / R (0 in plane strain) */
+  double trH[8];              /* tr H_a */
+} kin;
+
+static void kinematics(cw_kind kind, const cell_elem_ref *r, int g, const double u[8], kin *k)
 {
   const int axi = kind == CW_AXISYMMETRIC;
   const double *N = NG[g];
@@ -158,7 +164,7 @@ static void kinematics(cw_kind kind, const cell_elem_ref *r, int g, const double
 }
 
 /* G_a : v */
-static inline double gdot(const cell_elem_kin *k, int a, const double v[5])
+static inline double gdot(const kin *k, int a, const double v[5])
 {
   const int I = a / 2;
   return a % 2 == 0 ? k->gx[I] * v[0] + k->gy[I] * v[1] + k->g3[I] * v[4]
@@ -204,14 +210,20 @@ static void piola_tangent(const double dt[4][5], const double P[5], const double
   A[4][4] -= Fi[4] * P[4];
 }
 
-/* The geometry of an element at u (cell_elem_geo): the kinematics of its points, the
- * volume ratio and the F-bar factors (pass 1 of the evaluation). */
+/* The geometry of an element at u: the kinematics of its points, the volume ratio and
+ * the F-bar factors (pass 1 of the evaluation). */
+typedef struct {
+  kin k[4];
+  double V, wv[4], m[8];   /* reference volume; w' = J dV / v; m_a */
+  double alpha[4], al[4][8], Fs[4][5], Fb[4][5];
+} elem_geo;
+
 static int geometry(const cell_elem_ctx *ec, const cell_elem_ref *r, const double u[8],
-                    cell_elem_geo *G)
+                    elem_geo *G)
 {
   const int axi = ec->kind == CW_AXISYMMETRIC;
   const double d = axi ? 3.0 : 2.0;
-  cell_elem_kin *k = G->k;
+  kin *k = G->k;
   double v = 0, V = 0;
   for (int g = 0; g < 4; g++) {
     kinematics(ec->kind, r, g, u, &k[g]);
@@ -242,11 +254,14 @@ static int geometry(const cell_elem_ctx *ec, const cell_elem_ref *r, const doubl
   return CELL_ELEM_OK;
 }
 
-/* Pass 3: from the points' Kirchhoff stresses t, Fbar^-1, P, P:F^s, c_M (cell_elem_stress)
- * and the internal force f_a = sum_g w P : D_a; the Cauchy stresses into sig (if not
- * NULL). */
-static void stresses(const cell_elem_ctx *ec, const cell_elem_geo *G, const double t[4][4],
-                     cell_elem_stress *S, double f[8], double sig[4][4])
+/* Pass 3: from the points' Kirchhoff stresses t, Fbar^-1, P, P:F^s, c_M and the internal
+ * force f_a = sum_g w P : D_a; the Cauchy stresses into sig (if not NULL). */
+typedef struct {
+  double Fbi[4][5], P[4][5], PFs[4], cM;
+} elem_stress;
+
+static void stresses(const cell_elem_ctx *ec, const elem_geo *G, const double t[4][4],
+                     elem_stress *S, double f[8], double sig[4][4])
 {
   const double d = ec->kind == CW_AXISYMMETRIC ? 3.0 : 2.0;
   memset(f, 0, 8 * sizeof(double));
@@ -275,7 +290,7 @@ static void stresses(const cell_elem_ctx *ec, const cell_elem_geo *G, const doub
 
 /* sum_g alpha G_a : e_g + alpha_a e_g : F^s, the derivative by the dofs of a scalar whose
  * derivatives by Fbar at the points are e_g, added into out[8] */
-static void add_gradient(const cell_elem_geo *G, const double e[4][5], double out[8])
+static void add_gradient(const elem_geo *G, const double e[4][5], double out[8])
 {
   for (int g = 0; g < 4; g++) {
     const double eFs = dot5(e[g], G->Fs[g]);
@@ -290,11 +305,10 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
 {
   *step_factor = 1;
   memset(f, 0, 8 * sizeof(double));
-  cell_elem_geo Gs, *Gp = tan ? &tan->G : &Gs; /* kept for the tangent pass */
-  if (!ref->ok || geometry(ec, ref, u, Gp)) return CELL_ELEM_CUT;
-  const cell_elem_geo *const G = Gp;
-  const cell_elem_kin *k = G->k;
-  const double V = G->V;
+  elem_geo G;
+  if (!ref->ok || geometry(ec, ref, u, &G)) return CELL_ELEM_CUT;
+  const kin *k = G.k;
+  const double V = G.V;
 
   /* Pass 2: the material at every point.  With element damage (layer elements, like
    * the one-point elements of the thesis's ABAQUS model, and consistent with the
@@ -315,10 +329,9 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
     const mat_step_path pa = {.start = ec->path ? ec->path + g : NULL, .r = ec->path_r,
                               .sub = parabola ? ec->path_chords : 1};
     in.path = ec->path ? &pa : NULL;
-    const double *Fb = G->Fb[g];
-    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], Fb, &in, &trial[g], t[g], dt[g],
-                                                &fl[g])
-                         : mat_update(ec->mat, &old[g], Fb, &in, &trial[g], t[g], dt[g], &sf);
+    mat_status ms = edam ? mat_update_effective(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g],
+                                                dt[g], &fl[g])
+                         : mat_update(ec->mat, &old[g], G.Fb[g], &in, &trial[g], t[g], dt[g], &sf);
     if (ms != MAT_OK) return CELL_ELEM_CUT;
     if (sf < *step_factor) *step_factor = sf;
   }
@@ -378,9 +391,8 @@ int cell_element_residual(const cell_elem_ctx *ec, const cell_elem_ref *ref, con
     tan->Dv = Dv;
   }
 
-  cell_elem_stress Ss;
-  stresses(ec, G, (const double(*)[4])t, tan ? &tan->S : &Ss, f, sig);
-  if (tan) memcpy(tan->f, f, sizeof tan->f);
+  elem_stress S;
+  stresses(ec, &G, (const double(*)[4])t, &S, f, sig);
   return CELL_ELEM_OK;
 }
 
@@ -388,7 +400,7 @@ int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
                             const double u0[8], const double um[8], const mat_state old[4],
                             mat_path_start ps[4])
 {
-  cell_elem_geo G0, Gm;
+  elem_geo G0, Gm;
   if (!ref->ok || geometry(ec, ref, u0, &G0)) return CELL_ELEM_CUT;
   const int m = um && !geometry(ec, ref, um, &Gm);
   for (int g = 0; g < 4; g++)
@@ -397,26 +409,28 @@ int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
   return CELL_ELEM_OK;
 }
 
-void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, double *K)
+void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const cell_elem_tan *tan, double *K)
 {
   const double d = ec->kind == CW_AXISYMMETRIC ? 3.0 : 2.0;
   const int fbar = ec->fbar;
   memset(K, 0, 64 * sizeof(double));
-  const cell_elem_geo *const G = &tan->G;
-  const cell_elem_stress *const S = &tan->S;
-  const double *f = tan->f;
-  const double cM = S->cM;
+  elem_geo G;
+  if (geometry(ec, ref, u, &G)) return; /* not reached: the residual pass accepted u */
+  double f[8];
+  elem_stress S;
+  stresses(ec, &G, tan->t, &S, f, NULL);
+  const double cM = S.cM;
 
   /* Pass 4: the tangent, point by point (see "Evaluation" above). */
   for (int g = 0; g < 4; g++) {
-    const cell_elem_kin *kg = &G->k[g];
-    const double w = kg->dV, ag = G->alpha[g], *alg = G->al[g], *Fsg = G->Fs[g];
-    const double *Pg = S->P[g];
+    const kin *kg = &G.k[g];
+    const double w = kg->dV, ag = G.alpha[g], *alg = G.al[g], *Fsg = G.Fs[g], *Pg = S.P[g];
     double Ag[5][5];
-    piola_tangent(tan->dt[g], Pg, S->Fbi[g], Ag);
+    piola_tangent(tan->dt[g], Pg, S.Fbi[g], Ag);
 
     /* Ae = w alpha^2 A + kT T */
-    const double kT = fbar ? w * ag / d * S->PFs[g] - cM * G->wv[g] : 0, wa2 = w * ag * ag;
+    const double kT = fbar ? w * ag / d * S.PFs[g] - cM * G.wv[g] : 0, wa2 = w * ag * ag;
     double Ae[5][5];
     for (int p = 0; p < 5; p++)
       for (int q = 0; q < 5; q++) Ae[p][q] = wa2 * Ag[p][q];
@@ -439,8 +453,7 @@ void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, dou
       Y[p] = w * (ag * AF + Pg[p]);
       Z[p] = w * (ag * FA + Pg[p]);
     }
-    const double c =
-        w * (FsAFs + S->PFs[g] / ag) + (fbar ? cM * G->wv[g] * (d * d) / (ag * ag) : 0);
+    const double c = w * (FsAFs + S.PFs[g] / ag) + (fbar ? cM * G.wv[g] * (d * d) / (ag * ag) : 0);
 
     /* R_b = Ae : G_b + alpha_b Y, by component so that the pair loop runs along b;
      * s_b = G_b : Z + c alpha_b */
@@ -467,11 +480,11 @@ void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, dou
       }
     }
   }
-  if (tan->upl && ec->upl) add_gradient(G, tan->eU, ec->upl);
+  if (tan->upl && ec->upl) add_gradient(&G, tan->eU, ec->upl);
   /* the element damage couples all points: K -= f_bar (x) dDv/du, f_bar = f / (1 - Dv) */
   if (tan->coupled) {
     double gD[8] = {0};
-    add_gradient(G, tan->eD, gD);
+    add_gradient(&G, tan->eD, gD);
     const double Dv = tan->Dv;
     for (int a = 0; a < 8; a++)
       for (int b = 0; b < 8; b++) K[8 * a + b] -= f[a] / (1 - Dv) * gD[b];
@@ -488,7 +501,7 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
   cell_element_reference(ec->kind, X, &ref);
   int rc = cell_element_residual(ec, &ref, u, old, trial, f, sig, step_factor,
                                  tangent ? &tan : NULL);
-  if (rc == CELL_ELEM_OK && tangent) cell_element_tangent(ec, &tan, K);
+  if (rc == CELL_ELEM_OK && tangent) cell_element_tangent(ec, &ref, u, &tan, K);
   return rc;
 }
 

@@ -54,43 +54,15 @@ int cell_element(const cell_elem_ctx *ec, const double X[8], const double u[8],
                  const mat_state old[4], mat_state trial[4], double f[8], double *K,
                  double sig[4][4], double *step_factor);
 
-/* What the evaluation forms on the way (element.c, "Evaluation"), kept from the residual
- * pass for the tangent pass.  The kinematics of a point: F and F^-1, J, the volume factor,
- * G_a by its nonzeros (grad_X N_I and N_I / R) and tr H_a. */
-typedef struct {
-  double F[5], Fi[5];
-  double J;
-  double dV;
-  double gx[4], gy[4], g3[4];
-  double trH[8];
-} cell_elem_kin;
-
-/* ... of the element: its points, the reference volume, w' = J dV / v, m_a, and the
- * F-bar factors alpha, alpha_a, F^s and Fbar at the points */
-typedef struct {
-  cell_elem_kin k[4];
-  double V, wv[4], m[8];
-  double alpha[4], al[4][8], Fs[4][5], Fb[4][5];
-} cell_elem_geo;
-
-/* ... and of the stresses: Fbar^-1, P, P:F^s at the points and c_M */
-typedef struct {
-  double Fbi[4][5], P[4][5], PFs[4], cM;
-} cell_elem_stress;
-
 /* cell_element in two passes, for a tangent that is formed only when it is used: Newton
  * needs none at an iterate that converges or that its line search rejects (issue 12: in
  * the default probe-normal more than half of all assemblies are such iterates, and the
  * tangent is 55-60 % of an assembly).  The residual pass runs the material with its
- * tangent and keeps in *tan (if not NULL) what the tangent pass needs from it, the
- * geometry and the stresses too (2.1 kB an element; recomputing them was 3 % of the
- * instructions of a compaction, session 28); the tangent pass forms K[64] from it.
- * cell_element is the two in a row: the same operations in the same order, so the
- * tangent is the same to the bit either way. */
+ * tangent and keeps in *tan (if not NULL) what the tangent pass needs from it; the
+ * tangent pass recomputes the kinematics (from the reference data, below) and forms K[64]
+ * from it.  cell_element is the two in a row: the same operations in the same
+ * order, so the tangent is the same to the bit either way. */
 typedef struct {
-  cell_elem_geo G;    /* the residual pass's geometry */
-  cell_elem_stress S; /* ... its stresses */
-  double f[8];        /* ... its internal force */
   double t[4][4];     /* the points' Kirchhoff stresses, the element damage applied */
   double dt[4][4][5]; /* their derivatives by Fbar */
   double eD[4][5];    /* dV/V dDv/dFbar at the points: the element damage's gradient */
@@ -127,9 +99,10 @@ int cell_element_path_start(const cell_elem_ctx *ec, const cell_elem_ref *ref,
                             const double u0[8], const double um[8], const mat_state old[4],
                             mat_path_start ps[4]);
 
-/* Pass 4: K[64] at the u of the residual pass that returned CELL_ELEM_OK and filled tan;
+/* Pass 4: K[64] at the u of a residual pass that returned CELL_ELEM_OK and filled tan;
  * ec->upl, if set, receives its gradient [0..7] (added). */
-void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_tan *tan, double *K);
+void cell_element_tangent(const cell_elem_ctx *ec, const cell_elem_ref *ref, const double u[8],
+                          const cell_elem_tan *tan, double *K);
 
 /* Reference area of the element (in-plane) and its current area. */
 double cell_element_area(const double X[8], const double u[8]);
