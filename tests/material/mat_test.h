@@ -1,6 +1,6 @@
 /* mat_test.h -- what the material-point tests share: the verbose note, CHECK_CLOSE, the
  * properties with distinct digits, and the finite-difference check of the consistent
- * tangent.  Include after <cmocka.h> and "mat.h". */
+ * tangent (at any step, and at a step that must flow).  Include after <cmocka.h> and "mat.h". */
 #ifndef MAT_TEST_H
 #define MAT_TEST_H
 
@@ -80,6 +80,21 @@ static inline double tangent_error(const mat_props *p, const mat_state *old,
     }
   }
   return emax / kmax;
+}
+
+/* The tangent of a step that flows: the update at F must be plastic (eqps grows) and the
+ * tangent's finite-difference error within 1e-6.  Returns the error. */
+static inline double plastic_tangent_error(const mat_props *p, const mat_state *old,
+                                           const double F[5], const mat_input *in,
+                                           const char *what)
+{
+  double tau[4], sf;
+  mat_state s;
+  assert_int_equal(mat_update(p, old, F, in, &s, tau, NULL, &sf), MAT_OK);
+  assert_true(s.eqps > old->eqps); /* really plastic */
+  const double e = tangent_error(p, old, F, in);
+  CHECK_CLOSE(e, 0, 1, 1e-6, what);
+  return e;
 }
 
 #endif

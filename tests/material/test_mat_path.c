@@ -71,6 +71,26 @@ static void drive(const mat_props *p, void (*path)(double, double[5]), double T,
   *out = old;
 }
 
+/* An update (t, s) against a reference (tr, sr): tau within tol sigma_y, Cp^{-1} within
+ * tol, eqps within tol_eqps relative; returns max |t - tr| / sigma_y. */
+static double same_update(const mat_props *p, const double t[4], const mat_state *s,
+                          const double tr[4], const mat_state *sr, double tol, double tol_eqps,
+                          const char *ref)
+{
+  char what[3][96];
+  snprintf(what[0], sizeof what[0], "tau against %s", ref);
+  snprintf(what[1], sizeof what[1], "Cp^{-1} against %s", ref);
+  snprintf(what[2], sizeof what[2], "eqps against %s", ref);
+  double worst = 0;
+  for (int i = 0; i < 4; i++) {
+    CHECK_CLOSE(t[i], tr[i], p->sigma_y, tol, what[0]);
+    CHECK_CLOSE(s->cpinv[i], sr->cpinv[i], 1, tol, what[1]);
+    worst = fmax(worst, fabs(t[i] - tr[i]) / p->sigma_y);
+  }
+  CHECK_CLOSE(s->eqps, sr->eqps, sr->eqps, tol_eqps, what[2]);
+  return worst;
+}
+
 /* The tangent of the path update, chord and parabola, 1 and 4 chords, from a plastic
  * state (a start on the yield surface) and from the virgin state (the path leaves the
  * elastic ball inside the step), with the step large enough to turn the flow. */
@@ -96,13 +116,7 @@ static void test_tangent(void **st)
         assert_int_equal(mat_path_start_init(&p, &old, F0, c >= 2 ? Fm : NULL, &ps), 0);
         mat_step_path pa = {.start = &ps, .r = 0.07 / hs[b], .sub = c % 2 ? 4 : 1};
         const mat_input in = {.tangent = 1, .path = &pa};
-        mat_state s;
-        double tau1[4], sf;
-        assert_int_equal(mat_update(&p, &old, F, &in, &s, tau1, NULL, &sf), MAT_OK);
-        const double e = tangent_error(&p, &old, F, &in);
-        assert_true(s.eqps > old.eqps); /* really plastic */
-        CHECK_CLOSE(e, 0, 1, 1e-6, "path tangent");
-        worst = fmax(worst, e);
+        worst = fmax(worst, plastic_tangent_error(&p, &old, F, &in, "path tangent"));
       }
     }
   }
@@ -150,12 +164,7 @@ static void test_proportional(void **st)
   for (int a = 0; a < 2; a++)
     for (int b = 0; b < 2; b++) {
       drive(&p, straight_F, 1.7, n[b], sc[a], 4, &s, t);
-      for (int i = 0; i < 4; i++) {
-        CHECK_CLOSE(t[i], tr[i], p.sigma_y, 1e-10, "tau against the radial return");
-        CHECK_CLOSE(s.cpinv[i], sr.cpinv[i], 1, 1e-10, "Cp^{-1} against the radial return");
-        worst = fmax(worst, fabs(t[i] - tr[i]) / p.sigma_y);
-      }
-      CHECK_CLOSE(s.eqps, sr.eqps, sr.eqps, 1e-10, "eqps against the radial return");
+      worst = fmax(worst, same_update(&p, t, &s, tr, &sr, 1e-10, 1e-10, "the radial return"));
     }
   note("proportional path: worst |tau - tau_radial| / sigma_y %.3g\n", worst);
 }
@@ -273,12 +282,7 @@ static void test_objectivity(void **st)
       const mat_input iq = {.path = &pq};
       assert_int_equal(mat_update(&p, &old, QF, &iq, &sq, tq, NULL, &sf), MAT_OK);
       rot_t(th[k], tau, te);
-      for (int i = 0; i < 4; i++) {
-        CHECK_CLOSE(tq[i], te[i], p.sigma_y, 1e-12, "tau(QF) = Q tau Q^T");
-        CHECK_CLOSE(sq.cpinv[i], s.cpinv[i], 1, 1e-12, "Cp^{-1}");
-        worst = fmax(worst, fabs(tq[i] - te[i]) / p.sigma_y);
-      }
-      CHECK_CLOSE(sq.eqps, s.eqps, s.eqps, 1e-13, "eqps");
+      worst = fmax(worst, same_update(&p, tq, &sq, te, &s, 1e-12, 1e-13, "Q tau Q^T"));
     }
   note("path objectivity: worst |tau(QF) - Q tau Q^T| / sigma_y = %.3g\n", worst);
 }

@@ -188,15 +188,8 @@ static void test_tangent_plastic(void **st)
   const double *Fs[3] = {F_A, Fb, Fc};
   double worst = 0;
   for (int a = 0; a < 2; a++)
-    for (int b = 0; b < 3; b++) {
-      double tau[4], sf;
-      mat_state s;
-      assert_int_equal(mat_update(&p, olds[a], Fs[b], &IN_T, &s, tau, NULL, &sf), MAT_OK);
-      assert_true(s.eqps > olds[a]->eqps); /* really plastic */
-      const double e = tangent_error(&p, olds[a], Fs[b], &IN_T);
-      CHECK_CLOSE(e, 0, 1, 1e-6, "plastic tangent");
-      worst = fmax(worst, e);
-    }
+    for (int b = 0; b < 3; b++)
+      worst = fmax(worst, plastic_tangent_error(&p, olds[a], Fs[b], &IN_T, "plastic tangent"));
   note("tangent, plastic: worst relative FD error %.3g\n", worst);
 }
 
