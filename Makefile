@@ -191,7 +191,7 @@ regress-update: deps
 	sh tests/regress.sh --update $(BIN)
 
 # ---- bench -------------------------------------------------------------------------
-# BENCH=hertz|compaction|pipeline|fine runs one group only; BENCH_ARGS are passed on
+# BENCH=hertz|compaction|pipeline|steps|fine runs one group only; BENCH_ARGS are passed on
 # (--spread K: every case K times with the Krylov tolerance and solver.step_plastic moved,
 # and their spread;
 # --set section.key=value: a lever on every case)

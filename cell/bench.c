@@ -18,6 +18,10 @@
  * chaotic (README, "Limits"), and so is the count of compaction at N = 1080: one run's
  * iteration count moves by 5-10 % and SN by about 1 % under such a change, so a lever is
  * judged against the spread, not against one run.
+ * The steps group runs the default life with every step scaled (STEP_KEYS: x 4, 2, 1 and
+ * 1/2) and prints, after its cases, increments, iterations, factorization-equivalents,
+ * SN, ST and compaction's Fy of each against the finest: what a coarser step buys in
+ * speed and costs in accuracy.
  * A timing is never a test: this is the place for them.
  */
 #define _DEFAULT_SOURCE /* wait4 */
@@ -44,25 +48,40 @@ typedef struct {
   const char *name;
   const char *scene;
   const char *sets[12];
+  double steps; /* every step of the run times this (STEP_KEYS; 0: as the scene has them) */
 } bench_case;
+
+/* "Every step" (README, "The path of an increment"): the stages' first steps and the step
+ * controls that size the later ones.  The steps group scales them together, as the step
+ * convergence of SN, ST and Fy was measured. */
+enum { N_STEP_KEYS = 8 };
+static const char *const STEP_KEYS[N_STEP_KEYS] = {
+    "compaction.step",   "unloading.step",           "ejection.step",     "probe.step",
+    "solver.step_plastic", "solver.step_plastic_zone", "solver.step_deqps", "solver.step_dD"};
 
 /* One run of a case: its scene and every --set it gets -- the case's own, the user's
  * (`cellwork bench --set`, for every case; a case's own value of the same key gives way)
  * and the spread's perturbation. */
-enum { BENCH_MAX_USER = 8, BENCH_MAX_SPREAD = 5, BENCH_MAX_SETS = 12 + BENCH_MAX_USER + 2 };
+enum {
+  BENCH_MAX_USER = 8,
+  BENCH_MAX_SPREAD = 5,
+  BENCH_MAX_CASES = 8, /* in a group */
+  BENCH_MAX_SETS = 12 + BENCH_MAX_USER + N_STEP_KEYS + 2
+};
 typedef struct {
   const char *scene;
   const char *sets[BENCH_MAX_SETS];
   int n;
   char perturb[64], perturb_step[64]; /* the spread's --set of its copy */
+  char step_set[N_STEP_KEYS][64];     /* the steps group's scaled steps */
 } bench_run;
 
 /* What one run measured, for the spread's summary. */
 typedef struct {
-  int ok, iterations;
+  int ok, iterations, increments;
   double wall, feq;
-  double sn, st;
-  int has_sn, has_st;
+  double sn, st, fy; /* fy: the top plane's reaction at the end of compaction */
+  int has_sn, has_st, has_fy;
 } bench_stats;
 
 static size_t key_len(const char *set)
@@ -105,11 +124,28 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
   }
   for (int u = 0; u < nuser; u++) r->sets[r->n++] = user[u];
   r->perturb[0] = r->perturb_step[0] = 0;
+  cell_scene sc;
+  if (c->steps > 0 && !cell_scene_load(&sc, r->scene, r->n, (char **)r->sets)) {
+    /* the values the run would have (the case's, the user's or the defaults), scaled;
+     * a control that is off (0) stays off */
+    const double v[N_STEP_KEYS] = {sc.compaction_step, sc.unloading_step, sc.ejection_step,
+                                   sc.probe_step,      sc.step_plastic,   sc.step_plastic_zone,
+                                   sc.step_deqps,      sc.step_dD};
+    for (int j = 0; j < N_STEP_KEYS; j++) {
+      if (!(v[j] > 0)) continue;
+      int k = 0;
+      for (int i = 0; i < r->n; i++)
+        if (!same_key(r->sets[i], STEP_KEYS[j])) r->sets[k++] = r->sets[i];
+      r->n = k;
+      snprintf(r->step_set[j], sizeof r->step_set[j], "%s=%.10g", STEP_KEYS[j],
+               c->steps * v[j]);
+      r->sets[r->n++] = r->step_set[j];
+    }
+  }
   if (copy == 0) return;
   snprintf(r->perturb, sizeof r->perturb, "solver.krylov_rtol=%s", SPREAD[copy].rtol);
   /* the step sizing relative to the value the case runs with (its own, the user's or the
    * default), which then gives way; off (0) stays off */
-  cell_scene sc;
   if (!cell_scene_load(&sc, r->scene, r->n, (char **)r->sets) && sc.step_plastic > 0) {
     int k = 0;
     for (int i = 0; i < r->n; i++)
@@ -235,6 +271,11 @@ static void print_case(const char *name, const bench_run *c, const char *out, in
     double med = n ? (n % 2 ? it[n / 2] : 0.5 * (it[n / 2 - 1] + it[n / 2])) : 0;
     free(it);
     bs->iterations += r.iterations;
+    bs->increments += r.increments;
+    if (r.id == CELL_STAGE_COMPACTION && r.nrow > 0) {
+      bs->fy = r.rows[(size_t)(r.nrow - 1) * CELL_H_NCOL + CELL_H_FY];
+      bs->has_fy = 1;
+    }
     printf("  %-17s %6d %7d %6.1f %5d %5d %4d %8.2f %8.2f %8.2f %8.2f %7.0f  %s\n",
            cell_stage_name(r.id), r.increments, r.iterations, med, r.cuts, r.factorizations,
            r.symbolic, r.t_assembly, r.t_factor, r.t_solve, r.t_wall,
@@ -282,11 +323,53 @@ static void print_spread(const bench_stats *b, int k)
   }
 }
 
+/* Speed against step error: the cases of the steps group (every step scaled, the
+ * coarsest first, the finest last), the mean over each case's copies, and the differences
+ * of SN, ST and Fy from the finest case.  One run of SN scatters by about 0.5 % (README,
+ * "The path of an increment"): with one copy a case, differences of that size are noise;
+ * `--spread K` averages K copies. */
+static void print_steps(const bench_case *cases, int n, bench_stats (*bs)[BENCH_MAX_SPREAD],
+                        int k)
+{
+  double m[BENCH_MAX_CASES][6];
+  int ok[BENCH_MAX_CASES];
+  for (int i = 0; i < n; i++) {
+    double s[6] = {0};
+    int c[6] = {0};
+    ok[i] = 0;
+    for (int j = 0; j < k; j++) {
+      const bench_stats *b = &bs[i][j];
+      if (!b->ok) continue;
+      ok[i]++;
+      const double v[6] = {b->increments, b->iterations, b->feq, b->sn, b->st, b->fy};
+      const int h[6] = {1, 1, isfinite(b->feq), b->has_sn, b->has_st, b->has_fy};
+      for (int q = 0; q < 6; q++)
+        if (h[q]) s[q] += v[q], c[q]++;
+    }
+    for (int q = 0; q < 6; q++) m[i][q] = c[q] ? s[q] / c[q] : NAN;
+  }
+  const int f = n - 1; /* the finest */
+  printf("\n  speed against step error (every step of the scene times the factor; the mean of "
+         "%d cop%s each; differences from the finest):\n", k, k == 1 ? "y" : "ies");
+  printf("  %7s %6s %7s %7s %9s %9s %9s %8s %8s %8s\n", "factor", "incr", "newton", "f-eq",
+         "SN", "ST", "Fy", "dSN %", "dST %", "dFy %");
+  for (int i = 0; i < n; i++) {
+    if (!ok[i]) {
+      printf("  %7g  (no copy completed)\n", cases[i].steps);
+      continue;
+    }
+    printf("  %7g %6.0f %7.0f %7.0f %9.5f %9.6f %9.6f %8.3f %8.3f %8.4f\n", cases[i].steps,
+           m[i][0], m[i][1], m[i][2], m[i][3], m[i][4], m[i][5],
+           100 * (m[i][3] / m[f][3] - 1), 100 * (m[i][4] / m[f][4] - 1),
+           100 * (m[i][5] / m[f][5] - 1));
+  }
+}
+
 int cell_bench_main(int argc, char **argv)
 {
   const char *only = NULL, *user[BENCH_MAX_USER];
   int nuser = 0, spread = 1;
-  static const char usage[] = "usage: cellwork bench [--only hertz|compaction|pipeline|fine] "
+  static const char usage[] = "usage: cellwork bench [--only hertz|compaction|pipeline|steps|fine] "
                               "[--spread K] [--set section.key=value ...]\n";
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--only") && i + 1 < argc) {
@@ -329,39 +412,52 @@ int cell_bench_main(int argc, char **argv)
   }
   static const bench_case hertz[] = {
       {"hertz-cylinder N=360", "tests/scenes/hertz-cylinder.ini",
-       {"geometry.hoop_elements=360", "geometry.layer_thickness=0.0043633231", NULL}},
+       {"geometry.hoop_elements=360", "geometry.layer_thickness=0.0043633231", NULL}, 0},
       {"hertz-cylinder N=720", "tests/scenes/hertz-cylinder.ini",
-       {"geometry.hoop_elements=720", "geometry.layer_thickness=0.0021816616", NULL}},
+       {"geometry.hoop_elements=720", "geometry.layer_thickness=0.0021816616", NULL}, 0},
       {"hertz-cylinder N=1080", "tests/scenes/hertz-cylinder.ini",
-       {"geometry.hoop_elements=1080", "geometry.layer_thickness=0.0014544410", NULL}},
+       {"geometry.hoop_elements=1080", "geometry.layer_thickness=0.0014544410", NULL}, 0},
       {"hertz-sphere N=360", "tests/scenes/hertz-sphere.ini",
-       {"geometry.hoop_elements=360", "geometry.layer_thickness=0.0043633231", NULL}},
+       {"geometry.hoop_elements=360", "geometry.layer_thickness=0.0043633231", NULL}, 0},
       {"hertz-sphere N=720", "tests/scenes/hertz-sphere.ini",
-       {"geometry.hoop_elements=720", "geometry.layer_thickness=0.0021816616", NULL}},
+       {"geometry.hoop_elements=720", "geometry.layer_thickness=0.0021816616", NULL}, 0},
       {"hertz-sphere N=1080", "tests/scenes/hertz-sphere.ini",
-       {"geometry.hoop_elements=1080", "geometry.layer_thickness=0.0014544410", NULL}},
+       {"geometry.hoop_elements=1080", "geometry.layer_thickness=0.0014544410", NULL}, 0},
   };
   static const bench_case compaction[] = {
       {"compaction RD 0.90 N=120", "studies/default.ini",
-       {"geometry.hoop_elements=120", "compaction.rd=0.90", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=120", "compaction.rd=0.90", "run.stages=compaction", NULL}, 0},
       {"compaction RD 0.90 N=360", "studies/default.ini",
-       {"geometry.hoop_elements=360", "compaction.rd=0.90", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=360", "compaction.rd=0.90", "run.stages=compaction", NULL}, 0},
       {"compaction RD 0.90 N=1080", "studies/default.ini",
-       {"geometry.hoop_elements=1080", "compaction.rd=0.90", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=1080", "compaction.rd=0.90", "run.stages=compaction", NULL}, 0},
       {"compaction RD 0.98 N=120", "studies/default.ini",
-       {"geometry.hoop_elements=120", "compaction.rd=0.98", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=120", "compaction.rd=0.98", "run.stages=compaction", NULL}, 0},
       {"compaction RD 0.98 N=360", "studies/default.ini",
-       {"geometry.hoop_elements=360", "compaction.rd=0.98", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=360", "compaction.rd=0.98", "run.stages=compaction", NULL}, 0},
       {"compaction RD 0.98 N=1080", "studies/default.ini",
-       {"geometry.hoop_elements=1080", "compaction.rd=0.98", "run.stages=compaction", NULL}},
+       {"geometry.hoop_elements=1080", "compaction.rd=0.98", "run.stages=compaction", NULL}, 0},
   };
   static const bench_case pipeline[] = {
-      {"default pipeline (studies/default.ini, N=360)", "studies/default.ini", {NULL}},
+      {"default pipeline (studies/default.ini, N=360)", "studies/default.ini", {NULL}, 0},
+  };
+  /* the default life with every step scaled: what a coarser step buys and costs
+   * (issue 12's step-convergence table, rerun by anyone) */
+  static const bench_case steps[] = {
+      {"default pipeline, every step x 4", "studies/default.ini", {NULL}, 4},
+      {"default pipeline, every step x 2", "studies/default.ini", {NULL}, 2},
+      {"default pipeline, every step x 1", "studies/default.ini", {NULL}, 1},
+      {"default pipeline, every step x 1/2", "studies/default.ini", {NULL}, 0.5},
   };
   static const bench_case fine[] = {
       {"fine pipeline (N=1080, RD 0.979, both probes)", "studies/default.ini",
-       {"geometry.hoop_elements=1080", "compaction.rd=0.979", NULL}},
+       {"geometry.hoop_elements=1080", "compaction.rd=0.979", NULL}, 0},
   };
+#define FITS(a) _Static_assert(sizeof a / sizeof *a <= BENCH_MAX_CASES, #a ": too many cases")
+  FITS(hertz);
+  FITS(compaction);
+  FITS(steps);
+#undef FITS
   struct {
     const char *name;
     const bench_case *cases;
@@ -370,6 +466,7 @@ int cell_bench_main(int argc, char **argv)
       {"hertz", hertz, (int)(sizeof hertz / sizeof *hertz), 1},
       {"compaction", compaction, (int)(sizeof compaction / sizeof *compaction), 0},
       {"pipeline", pipeline, 1, 0},
+      {"steps", steps, (int)(sizeof steps / sizeof *steps), 0},
       {"fine", fine, 1, 0},
   };
   int threads = 1;
@@ -399,8 +496,9 @@ int cell_bench_main(int argc, char **argv)
   for (size_t g = 0; g < sizeof groups / sizeof *groups; g++) {
     if (only && strcmp(only, groups[g].name)) continue;
     printf("\n== %s ==\n", groups[g].name);
+    bench_stats all[BENCH_MAX_CASES][BENCH_MAX_SPREAD];
     for (int i = 0; i < groups[g].n; i++) {
-      bench_stats bs[BENCH_MAX_SPREAD];
+      bench_stats *bs = all[i];
       for (int k = 0; k < spread; k++) {
         bench_run r;
         build_run(&r, &groups[g].cases[i], user, nuser, k);
@@ -419,6 +517,8 @@ int cell_bench_main(int argc, char **argv)
       if (spread > 1) print_spread(bs, spread);
       fflush(stdout);
     }
+    if (groups[g].cases == steps) print_steps(steps, groups[g].n, all, spread);
+    fflush(stdout);
   }
   printf("\n(output files kept in %s)\n", dir);
   return 0;
