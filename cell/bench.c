@@ -111,6 +111,15 @@ static int same_key(const char *a, const char *b)
   return key_len(a) == key_len(b) && !strncmp(a, b, key_len(a));
 }
 
+/* Drop r's --set of key (the case's or the user's), for a value that replaces it. */
+static void drop_key(bench_run *r, const char *key)
+{
+  int k = 0;
+  for (int i = 0; i < r->n; i++)
+    if (!same_key(r->sets[i], key)) r->sets[k++] = r->sets[i];
+  r->n = k;
+}
+
 /* copy: the spread's copy (0: none) */
 static void build_run(bench_run *r, const bench_case *c, const char *const *user, int nuser,
                       int copy)
@@ -133,10 +142,7 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
                                    sc.step_deqps,      sc.step_dD};
     for (int j = 0; j < N_STEP_KEYS; j++) {
       if (!(v[j] > 0)) continue;
-      int k = 0;
-      for (int i = 0; i < r->n; i++)
-        if (!same_key(r->sets[i], STEP_KEYS[j])) r->sets[k++] = r->sets[i];
-      r->n = k;
+      drop_key(r, STEP_KEYS[j]);
       snprintf(r->step_set[j], sizeof r->step_set[j], "%s=%.10g", STEP_KEYS[j],
                c->steps * v[j]);
       r->sets[r->n++] = r->step_set[j];
@@ -147,10 +153,7 @@ static void build_run(bench_run *r, const bench_case *c, const char *const *user
   /* the step sizing relative to the value the case runs with (its own, the user's or the
    * default), which then gives way; off (0) stays off */
   if (!cell_scene_load(&sc, r->scene, r->n, (char **)r->sets) && sc.step_plastic > 0) {
-    int k = 0;
-    for (int i = 0; i < r->n; i++)
-      if (!same_key(r->sets[i], "solver.step_plastic")) r->sets[k++] = r->sets[i];
-    r->n = k;
+    drop_key(r, "solver.step_plastic");
     snprintf(r->perturb_step, sizeof r->perturb_step, "solver.step_plastic=%.10g",
              SPREAD[copy].plastic * sc.step_plastic);
     r->sets[r->n++] = r->perturb_step;
@@ -369,7 +372,8 @@ int cell_bench_main(int argc, char **argv)
 {
   const char *only = NULL, *user[BENCH_MAX_USER];
   int nuser = 0, spread = 1;
-  static const char usage[] = "usage: cellwork bench [--only hertz|compaction|pipeline|steps|fine] "
+  static const char usage[] = "usage: cellwork bench "
+                              "[--only hertz|compaction|pipeline|steps|fine] "
                               "[--spread K] [--set section.key=value ...]\n";
   for (int i = 0; i < argc; i++) {
     if (!strcmp(argv[i], "--only") && i + 1 < argc) {
